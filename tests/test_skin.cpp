@@ -1,6 +1,8 @@
 // Skin surface on the sample CT: the head alone (one piece, no headrest), outward normals,
 // vertices on the HU iso-surface, whatever the direction matrix.
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <numeric>
 
 #include "ct_sample.hpp"
@@ -241,6 +243,38 @@ TEST(Skin, PlyRoundTrip) {
   EXPECT_EQ(back.vertices[1234], skin.vertices[1234]);
   EXPECT_EQ(back.normals[77], skin.normals[77]);
   EXPECT_EQ(back.triangles.back(), skin.triangles.back());
+}
+
+// A header whose counts the file cannot hold (a lying or wrapped vertex count, a cut file) is
+// an InputError before anything is allocated, not a heap overflow or an 11 GB allocation.
+TEST(Skin, PlyWithLyingCountsIsAnInputError) {
+  Mesh tri;
+  tri.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  tri.normals.assign(3, Vec3f(0, 0, 1));
+  tri.triangles = {{0, 1, 2}};
+  const std::string dir = scratch_dir("skin_ply_bad");
+  write_ply(tri, dir + "/ok.ply");
+  std::ifstream in(dir + "/ok.ply", std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(read_ply(dir + "/ok.ply").vertices.size(), 3u);
+  auto write = [&](const std::string& name, const std::string& content) {
+    std::ofstream(dir + "/" + name, std::ios::binary) << content;
+    return dir + "/" + name;
+  };
+  std::string lying = bytes;
+  lying.replace(lying.find("element vertex 3"), 16, "element vertex 3074457345618258603");
+  std::string many_faces = bytes;
+  many_faces.replace(many_faces.find("element face 1"), 14, "element face 99999999999");
+  for (const std::string& path :
+       {write("lying.ply", lying), write("faces.ply", many_faces), write("cut.ply", bytes.substr(0, bytes.size() - 5))}) {
+    try {
+      read_ply(path);
+      ADD_FAILURE() << path << " was read";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace

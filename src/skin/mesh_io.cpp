@@ -1,6 +1,7 @@
 #include "facereg/skin/mesh_io.hpp"
 
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -64,9 +65,21 @@ Mesh read_ply(const std::string& path) {
     }
   }
   if (!binary || (vertex_props != 3 && vertex_props != 6)) throw InputError(path + ": not a facereg binary PLY");
+  // The header's counts must fit in what the file holds before anything is allocated: a lying
+  // count (element vertex 3074457345618258603) would wrap nv * vertex_props or exhaust memory.
+  const std::streamoff body_start = in.tellg();
+  std::error_code ec;
+  const auto file_size = std::filesystem::file_size(path, ec);
+  if (ec || body_start < 0) throw InputError(path + ": cannot read its size");
+  const size_t body = static_cast<size_t>(file_size) - static_cast<size_t>(body_start);
+  const size_t vertex_bytes = sizeof(float) * static_cast<size_t>(vertex_props);
+  if (nv > body / vertex_bytes || nf > (body - nv * vertex_bytes) / 13)
+    throw InputError(path + ": truncated (the header declares " + std::to_string(nv) + " vertices and " + std::to_string(nf) +
+                     " faces, more than the file's " + std::to_string(body) + " bytes of data hold)");
   Mesh mesh;
   std::vector<float> vbuf(nv * vertex_props);
   in.read(reinterpret_cast<char*>(vbuf.data()), static_cast<std::streamsize>(vbuf.size() * sizeof(float)));
+  if (!in) throw InputError(path + ": truncated");
   for (size_t i = 0; i < nv; ++i) {
     mesh.vertices.emplace_back(vbuf[i * vertex_props], vbuf[i * vertex_props + 1], vbuf[i * vertex_props + 2]);
     if (vertex_props == 6) mesh.normals.emplace_back(vbuf[i * 6 + 3], vbuf[i * 6 + 4], vbuf[i * 6 + 5]);
