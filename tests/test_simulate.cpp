@@ -255,6 +255,11 @@ TEST(Simulate, CliWritesACaptureTheReaderReads) {
     for (int k = 0; k < 4; ++k) EXPECT_NEAR(j["ct_to_camera"][i][k].get<double>(), m(i, k), 1e-9);
   EXPECT_EQ(j["parameters"]["yaw_deg"].get<double>(), 20);
   EXPECT_EQ(j["parameters"]["tube"].get<bool>(), true);
+  // The tube actually drawn from the seed is recorded.
+  EXPECT_EQ(j["occluders"]["tube"]["present"].get<bool>(), true);
+  EXPECT_DOUBLE_EQ(j["occluders"]["tube"]["bend_deg"].get<double>(), sim.scene.occluders.tube.bend_deg);
+  EXPECT_DOUBLE_EQ(j["occluders"]["tube"]["diameter_mm"].get<double>(), sim.scene.occluders.tube.diameter_mm);
+  EXPECT_EQ(j["occluders"]["tube"]["side"].get<std::string>(), "chest");
   EXPECT_EQ(j["parameters"]["seed"].get<int>(), 9);
   EXPECT_EQ(j["parameters"]["width"].get<int>(), 640);
   // Default intrinsics: the D415 colour camera at 640x480 (fx ~ 616 px).
@@ -409,7 +414,7 @@ TEST(Simulate, TubeOccludesTheLowerFaceInDepthAndColour) {
   for (int y = 0; y < s.camera.height; ++y)
     for (int x = 0; x < s.camera.width; ++x) {
       const auto l = static_cast<SceneLabel>(s.label(x, y));
-      if (l == SceneLabel::kTube) {
+      if (l == SceneLabel::kTube || l == SceneLabel::kHose) {
         ++tube;
         nearer += s.depth(x, y) < without.scene.depth(x, y) - 5;
         tube_blue += with.frames[0].color(x, y).b;
@@ -418,13 +423,16 @@ TEST(Simulate, TubeOccludesTheLowerFaceInDepthAndColour) {
         skin_blue += with.frames[0].color(x, y).b;
       }
     }
-  EXPECT_GT(tube, 3000);
+  EXPECT_GT(tube, 2000);  // 9-12 mm tube, 15 mm connector, 22 mm hose at 500 mm
   EXPECT_GT(nearer, 0.95 * tube);
   EXPECT_GT(tube_blue / tube, skin_blue / skin_n + 30);
-  // The tube starts below the nose tip in the image (the mouth), and covers skin that was visible.
+  // The tube (toward the chest by default) leaves the mouth below the nose tip in the image and
+  // covers skin that was visible; above the nose there is none. Its geometry: tests/test_occluders.cpp.
   const Eigen::Vector2d nose_px = s.camera.project(s.pose.ct_to_camera * nose_tip(sample_skin()));
+  const Eigen::Vector2d mouth_px = s.camera.project(s.pose.ct_to_camera * s.occluders.tube.mouth);
+  EXPECT_GT(mouth_px.y(), nose_px.y() + 20);
   const int nx = static_cast<int>(std::lround(nose_px.x())), ny = static_cast<int>(std::lround(nose_px.y()));
-  EXPECT_EQ(s.label(nx, ny + 60), static_cast<uint8_t>(SceneLabel::kTube));
+  EXPECT_EQ(s.label(nx, static_cast<int>(std::lround(mouth_px.y())) + 10), static_cast<uint8_t>(SceneLabel::kTube));
   EXPECT_NE(s.label(nx, ny - 30), static_cast<uint8_t>(SceneLabel::kTube));
 }
 

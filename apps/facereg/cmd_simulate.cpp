@@ -18,6 +18,7 @@ struct SimulateArgs {
   std::string ct;
   std::string out;
   bool flat_target = false;
+  std::string tube_side = "chest", drape = "none";
   SimulateOptions options;
 };
 
@@ -30,7 +31,60 @@ nlohmann::json rigid_json(const Rigid& t) {
 
 nlohmann::json vec_json(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
-int run_simulate(const SimulateArgs& a) {
+// Every occluder parameter used, the seed-drawn ones included; absent occluders are "present": false.
+nlohmann::json occluders_json(const OccluderLayout& L) {
+  const FaceAnchors& f = L.anchors;
+  nlohmann::json j;
+  j["anchors"] = {{"nose_tip_ct", vec_json(f.nose_tip)},
+                  {"mouth_ct", vec_json(f.mouth)},
+                  {"mouth_on_skin", f.mouth_on_skin},
+                  {"eyes_ct", {vec_json(f.eyes[0]), vec_json(f.eyes[1])}},
+                  {"chin_z", f.chin_z}};
+  const TubeLayout& t = L.tube;
+  j["tube"] = {{"present", t.present},
+               {"side", to_string(t.side)},
+               {"bend_deg", t.bend_deg},
+               {"diameter_mm", t.diameter_mm},
+               {"inside_mm", t.inside_mm},
+               {"straight_mm", t.straight_mm},
+               {"bend_radius_mm", t.bend_radius_mm},
+               {"after_bend_mm", t.after_bend_mm},
+               {"connector_diameter_mm", t.connector_diameter_mm},
+               {"connector_mm", t.connector_mm},
+               {"hose_diameter_mm", t.hose_diameter_mm},
+               {"hose_mm", t.hose_mm},
+               {"hose_pitch_mm", t.hose_pitch_mm},
+               {"hose_depth_mm", t.hose_depth_mm},
+               {"mouth_ct", vec_json(t.mouth)},
+               {"bend_towards_ct", vec_json(t.bend_towards)}};
+  const TapeLayout& tape = L.tape;
+  j["tape"] = {{"present", tape.present},   {"width_mm", tape.width_mm},         {"thickness_mm", tape.thickness_mm},
+               {"centre_z", tape.centre_z}, {"half_span_mm", tape.half_span_mm}, {"colour", vec_json(tape.colour)}};
+  const EyePadLayout& p = L.eye_pads;
+  j["eye_pads"] = {{"present", p.present},
+                   {"thickness_mm", p.thickness_mm},
+                   {"width_mm", p.width_mm},
+                   {"height_mm", p.height_mm},
+                   {"centres_ct", {vec_json(p.centres[0]), vec_json(p.centres[1])}}};
+  const DrapeLayout& d = L.drape;
+  j["drape"] = {{"edge", to_string(d.edge)},
+                {"edge_z", d.edge_z},
+                {"gap_mm", d.gap_mm},
+                {"fold_amplitude_mm", d.fold_amplitude_mm},
+                {"fold_wavelength_mm", d.fold_wavelength_mm},
+                {"fold_phases", d.fold_phases},
+                {"fold_angle_deg", d.fold_angle_deg}};
+  const HeadrestLayout& h = L.headrest;
+  j["headrest"] = {{"present", h.present},   {"gap_mm", h.gap_mm},       {"width_mm", h.width_mm},
+                   {"depth_mm", h.depth_mm}, {"height_mm", h.height_mm}, {"centres_ct", {vec_json(h.centres[0]), vec_json(h.centres[1])}}};
+  const NoiseTexture& n = L.noise_texture;
+  j["noise_texture"] = {{"amplitude", n.amplitude}, {"wavelength_px", n.wavelength_px}, {"angle_deg", n.angle_deg}, {"phase", n.phase}};
+  return j;
+}
+
+int run_simulate(SimulateArgs& a) {
+  a.options.tube_side = parse_tube_side(a.tube_side, "--tube-side");
+  a.options.drape = parse_drape_edge(a.drape, "--drape");
   const auto t0 = std::chrono::steady_clock::now();
   validate(a.options);
   Mesh skin;
@@ -71,6 +125,14 @@ int run_simulate(const SimulateArgs& a) {
                      {"cx", cam.cx},
                      {"cy", cam.cy},
                      {"tube", o.tube},
+                     {"tube_side", to_string(o.tube_side)},
+                     {"tube_bend_deg", o.tube_bend_deg},
+                     {"tube_diameter_mm", o.tube_diameter_mm},
+                     {"tape", o.tape},
+                     {"eye_pads", o.eye_pads},
+                     {"drape", to_string(o.drape)},
+                     {"headrest", o.headrest},
+                     {"noise_texture", o.noise_texture},
                      {"frames", o.frames},
                      {"flat_target", a.flat_target},
                      {"dropout", o.dropout},
@@ -86,6 +148,7 @@ int run_simulate(const SimulateArgs& a) {
                      {"halo_px", o.halo_px},
                      {"background_gap_mm", o.background_gap_mm},
                      {"color_noise_dn", o.color_noise_dn}};
+  j["occluders"] = occluders_json(sim.scene.occluders);
   j["head_centre_ct"] = vec_json(sim.scene.pose.head_centre_ct);
   j["nearest_point_ct"] = vec_json(sim.scene.pose.nearest_ct);
   j["background_z_mm"] = sim.scene.background_z_mm;
@@ -119,7 +182,18 @@ void add_simulate(CLI::App& app, Runner& run) {
   cmd->add_option("--height", o.height, "Colour/depth height, px")->capture_default_str();
   cmd->add_option("--fx", o.fx, "Focal length x, px (default: D415 colour camera at this size)");
   cmd->add_option("--fy", o.fy, "Focal length y, px (default: D415 colour camera at this size)");
-  cmd->add_flag("--tube", o.tube, "Add an intubation tube leaving the mouth toward the camera");
+  cmd->add_flag("--tube", o.tube, "Add an endotracheal tube from the lips, bending away, with its connector and hose");
+  cmd->add_option("--tube-side", args->tube_side, "Where the tube bends: chest, left or right (the patient's)")->capture_default_str();
+  cmd->add_option("--tube-bend", o.tube_bend_deg, "Tube angle off the anterior axis beyond the bend, deg (0 = drawn in 30..70)")
+      ->capture_default_str();
+  cmd->add_option("--tube-diameter", o.tube_diameter_mm, "Tube outer diameter, mm (0 = drawn in 9..12)")->capture_default_str();
+  cmd->add_flag("--tape", o.tape, "Add a tape strip across the upper lip and cheeks");
+  cmd->add_flag("--eye-pads", o.eye_pads, "Add gauze pads over the closed eyes");
+  cmd->add_option("--drape", args->drape, "A drape over the face below the chin or the nose tip: none, chin or nose")
+      ->capture_default_str();
+  cmd->add_flag("--headrest", o.headrest, "Add headrest / pin-clamp bars at the sides of the head");
+  cmd->add_option("--noise-texture", o.noise_texture, "The noise sigma varies smoothly across the image within 1 +- this (0..0.9)")
+      ->capture_default_str();
   cmd->add_option("--frames", o.frames, "Frames with independent noise, same pose")->capture_default_str();
   cmd->add_option("--dropout", o.dropout, "Fraction of pixels randomly without depth")->capture_default_str();
   cmd->add_option("--skin-offset", o.skin_offset_mm, "The camera's skin lies this far outside the CT iso-surface, mm")

@@ -49,6 +49,10 @@ void validate(const SimulateOptions& o) {
   if (!(std::abs(o.skin_offset_mm) <= 5)) bad("--skin-offset must be -5..5 mm");
   if (!(o.skin_deform_mm >= 0 && o.skin_deform_mm <= 5)) bad("--skin-deform must be 0..5 mm");
   if (!(o.skin_deform_wavelength_mm >= 20 && o.skin_deform_wavelength_mm <= 500)) bad("--skin-wavelength must be 20..500 mm");
+  if (!(o.tube_bend_deg >= 0 && o.tube_bend_deg <= 90)) bad("--tube-bend must be 0..90 deg (0 = drawn in 30..70)");
+  if (!(o.tube_diameter_mm == 0 || (o.tube_diameter_mm >= 5 && o.tube_diameter_mm <= 20)))
+    bad("--tube-diameter must be 5..20 mm (0 = drawn in 9..12)");
+  if (!(o.noise_texture >= 0 && o.noise_texture <= 0.9)) bad("--noise-texture must be 0..0.9");
   // The deepest drape pixel must fit the 16-bit depth range.
   if (o.distance_mm + 1000 > 65535.0 * o.depth_scale * 1000.0) bad("--depth-scale too small for --distance: depth would overflow 16 bits");
 }

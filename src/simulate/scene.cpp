@@ -1,8 +1,9 @@
-// The noise-free scene: skin (+ tube) rendered exactly, a drape plane behind, and the pixels a
+// The noise-free scene: skin and occluders rendered exactly, a drape plane behind, and the pixels a
 // D415 can never measure (grazing incidence, stereo occlusion shadow, discontinuity halo).
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "facereg/core/error.hpp"
 #include "facereg/simulate/simulate.hpp"
@@ -11,12 +12,6 @@ namespace facereg {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
-
-// Tube geometry (docs/simulator.md): adult endotracheal tube with its connector, ~22 mm outside.
-constexpr double kTubeRadiusMm = 11.0;
-constexpr double kTubeLengthMm = 160.0;
-constexpr double kTubeInsideMm = 20.0;  // starts this far behind the lips, so it leaves the mouth without a gap
-constexpr int kTubeSegments = 64;       // facet sagitta 11 * (1 - cos(pi/64)) = 0.013 mm
 
 void append(Mesh& to, const Mesh& from) {
   const int offset = static_cast<int>(to.vertices.size());
@@ -76,56 +71,6 @@ Mesh flat_target_mesh(double size_mm) {
   return m;
 }
 
-Mesh tube_mesh(const Mesh& skin) {
-  if (skin.vertices.empty()) throw InputError("simulate: the skin mesh is empty");
-  // Nose tip = most anterior skin point; mouth (stomion) 33 mm inferior and 15 mm posterior to
-  // it (adult anthropometry: pronasale-stomion, docs/simulator.md).
-  Vec3 nose = skin.vertices[0].cast<double>();
-  for (const Vec3f& v : skin.vertices)
-    if (v.y() < nose.y()) nose = v.cast<double>();
-  const Vec3 mouth = nose + Vec3(0, 15, -33);
-  const Vec3 axis = Vec3(0, -std::cos(30 * kDeg), -std::sin(30 * kDeg));  // anterior, tilted 30 deg toward inferior
-  const Vec3 start = mouth - kTubeInsideMm * axis;
-  const Vec3 end = mouth + (kTubeLengthMm - kTubeInsideMm) * axis;
-  const Vec3 u = Vec3::UnitX();  // perpendicular to the axis, which has no X component
-  const Vec3 v = axis.cross(u);
-  Mesh m;
-  for (int i = 0; i < kTubeSegments; ++i) {
-    const double a = 2 * M_PI * i / kTubeSegments;
-    const Vec3 n = std::cos(a) * u + std::sin(a) * v;
-    m.vertices.push_back((start + kTubeRadiusMm * n).cast<float>());
-    m.vertices.push_back((end + kTubeRadiusMm * n).cast<float>());
-    m.normals.push_back(n.cast<float>());
-    m.normals.push_back(n.cast<float>());
-  }
-  for (int i = 0; i < kTubeSegments; ++i) {
-    const int a0 = 2 * i, a1 = 2 * i + 1, b0 = 2 * ((i + 1) % kTubeSegments), b1 = b0 + 1;
-    m.triangles.push_back({a0, b0, b1});
-    m.triangles.push_back({a0, b1, a1});
-  }
-  // End caps with their own flat normals (a cap seen end-on must not shade like the wall).
-  for (int cap = 0; cap < 2; ++cap) {
-    const Vec3 c = cap ? end : start;
-    const Vec3 n = cap ? axis : Vec3(-axis);
-    const int centre = static_cast<int>(m.vertices.size());
-    m.vertices.push_back(c.cast<float>());
-    m.normals.push_back(n.cast<float>());
-    for (int i = 0; i < kTubeSegments; ++i) {
-      const double a = 2 * M_PI * i / kTubeSegments;
-      m.vertices.push_back((c + kTubeRadiusMm * (std::cos(a) * u + std::sin(a) * v)).cast<float>());
-      m.normals.push_back(n.cast<float>());
-    }
-    for (int i = 0; i < kTubeSegments; ++i) {
-      const int p = centre + 1 + i, q = centre + 1 + (i + 1) % kTubeSegments;
-      if (cap)
-        m.triangles.push_back({centre, p, q});
-      else
-        m.triangles.push_back({centre, q, p});
-    }
-  }
-  return m;
-}
-
 SimulatedScene render_scene(const Mesh& skin, const SimulateOptions& o) {
   validate(o);
   SimulatedScene s;
@@ -144,10 +89,16 @@ SimulatedScene render_scene(const Mesh& skin, const SimulateOptions& o) {
     throw InputError("simulate: the face leaves the view at this pose (the nose tip projects to pixel (" + std::to_string(px.x()) + ", " +
                      std::to_string(px.y()) + "))");
 
-  // The pose and the tube come from the CT skin; the camera sees the patient's skin.
+  // The pose and the occluders' placement come from the CT skin; the camera sees the patient's
+  // skin, and tape and pads lie on it. first_triangle[i] starts the i-th labelled part.
+  s.occluders = layout_occluders(skin, o);
   Mesh scene = patient_skin(skin, o);
-  const int skin_triangles = static_cast<int>(scene.triangles.size());
-  if (o.tube) append(scene, tube_mesh(skin));
+  std::vector<std::pair<int, SceneLabel>> parts{{0, SceneLabel::kSkin}};
+  for (const LabelledMesh& m : occluder_meshes(s.occluders, scene)) {
+    parts.push_back({static_cast<int>(scene.triangles.size()), m.label});
+    append(scene, m.mesh);
+  }
+  s.noise_gain = noise_gain_image(s.occluders.noise_texture, cam.width, cam.height);
   const RenderResult r = render_pinhole(scene, s.pose.ct_to_camera, cam);
 
   // Drape / table: a fronto-parallel plane behind the head (the patient lies on it and the
@@ -163,7 +114,8 @@ SimulatedScene render_scene(const Mesh& skin, const SimulateOptions& o) {
       const int t = r.triangle(x, y);
       if (t < 0 || !(r.depth(x, y) < s.background_z_mm)) continue;
       s.depth(x, y) = r.depth(x, y);
-      s.label(x, y) = static_cast<uint8_t>(t < skin_triangles ? SceneLabel::kSkin : SceneLabel::kTube);
+      const auto part = std::upper_bound(parts.begin(), parts.end(), t, [](int tri, const auto& p) { return tri < p.first; }) - 1;
+      s.label(x, y) = static_cast<uint8_t>(part->second);
       // Orient toward the camera: inside a nostril the camera may see a surface's back side.
       const Vec3 ray = cam.unproject(x, y, 1.0).normalized();
       Vec3 n = r.normal(x, y).cast<double>();

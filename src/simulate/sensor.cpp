@@ -97,7 +97,8 @@ Capture simulate_frame(const SimulatedScene& s, const SimulateOptions& o, int fr
       const Vec3 ray = cam.unproject(x, y, 1.0).normalized();
       const double cos_inc = std::max(1e-6, -static_cast<double>(s.normal(x, y).cast<double>().dot(ray)));
       const double grazing = std::min(1.0 / cos_inc, o.grazing_noise_cap);
-      const double zn = z + d415_depth_rms_mm(z, o) * grazing * field(x, y);
+      const double gain = s.noise_gain.empty() ? 1.0 : s.noise_gain(x, y);
+      const double zn = z + d415_depth_rms_mm(z, o) * gain * grazing * field(x, y);
       const long units = std::lround(zn / unit_mm);
       if (units >= 1 && units <= 65535) c.depth(x, y) = static_cast<uint16_t>(units);
     }
@@ -106,14 +107,35 @@ Capture simulate_frame(const SimulatedScene& s, const SimulateOptions& o, int fr
   // reflectance, a little ambient, then per-channel sensor noise.
   const Vec3 light(0, -60, 0);
   const double ambient = 0.12;
-  const Vec3 skin(224, 172, 140), drape(70, 125, 150), tube(205, 220, 228);
+  const Vec3 skin(224, 172, 140), background(70, 125, 150), tube(205, 220, 228), hose(95, 145, 205), pad(238, 238, 232),
+      drape(55, 105, 165), headrest(72, 74, 80);
+  auto albedo_of = [&](SceneLabel l) -> const Vec3& {
+    switch (l) {
+      case SceneLabel::kSkin:
+        return skin;
+      case SceneLabel::kTube:
+        return tube;
+      case SceneLabel::kHose:
+        return hose;
+      case SceneLabel::kTape:
+        return s.occluders.tape.colour;
+      case SceneLabel::kEyePad:
+        return pad;
+      case SceneLabel::kDrape:
+        return drape;
+      case SceneLabel::kHeadrest:
+        return headrest;
+      case SceneLabel::kBackground:
+        break;
+    }
+    return background;
+  };
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       const Vec3 p = cam.unproject(x, y, s.depth(x, y));
       const Vec3 l = (light - p).normalized();
       const double lambert = std::max(0.0, static_cast<double>(s.normal(x, y).cast<double>().dot(l)));
-      const auto label = static_cast<SceneLabel>(s.label(x, y));
-      const Vec3& albedo = label == SceneLabel::kSkin ? skin : label == SceneLabel::kTube ? tube : drape;
+      const Vec3& albedo = albedo_of(static_cast<SceneLabel>(s.label(x, y)));
       const Vec3 v = albedo * (ambient + (1 - ambient) * lambert);
       const double nr = normal(), ng = normal(), nb = normal();
       c.color(x, y) = {to_dn(v.x() + o.color_noise_dn * nr), to_dn(v.y() + o.color_noise_dn * ng), to_dn(v.z() + o.color_noise_dn * nb)};

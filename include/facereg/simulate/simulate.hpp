@@ -22,6 +22,7 @@
 #include "facereg/capture/capture.hpp"
 #include "facereg/core/types.hpp"
 #include "facereg/render/rasterize.hpp"
+#include "facereg/simulate/occluders.hpp"
 
 namespace facereg {
 
@@ -33,8 +34,21 @@ struct SimulateOptions {
   double noise = 1.0;          // scales the depth noise sigma; 0 = noise-free depth (still quantised)
   int width = 640, height = 480;
   double fx = 0, fy = 0;  // colour focal lengths (px); 0 = the D415 colour camera at width x height
-  bool tube = false;      // an intubation tube leaving the mouth toward the camera
   int frames = 1;         // same pose, independent noise
+
+  // The operating room's occluders (occluders.hpp, docs/simulator.md). 0 = drawn from the seed
+  // within the realistic range (the value used is in the layout / ground_truth.json).
+  bool tube = false;  // endotracheal tube from the lips, bending away, connector and hose beyond
+  TubeSide tube_side = TubeSide::kChest;
+  double tube_bend_deg = 0;            // off the anterior axis; 0 = drawn in 30..70
+  double tube_diameter_mm = 0;         // outer; 0 = drawn in 9..12
+  bool tape = false;                   // a strip across the upper lip and cheeks
+  bool eye_pads = false;               // gauze pads over the closed eyes
+  DrapeEdge drape = DrapeEdge::kNone;  // a cloth over the face below the chin or the nose tip
+  bool headrest = false;               // headrest / pin-clamp bars at the sides of the head
+  // The depth noise sigma varies smoothly across the image within 1 +- noise_texture (a unit
+  // that is noisier in one corner than another); 0 = uniform, as before.
+  double noise_texture = 0;
 
   // The patient's skin as the camera sees it, against the CT's iso-surface (docs/simulator.md):
   // moved along its outward normal by skin_offset_mm (iso-value / partial-volume bias) plus a
@@ -79,11 +93,6 @@ SimulatedPose simulated_pose(const Mesh& skin, const SimulateOptions& options);
 // target for the noise statistics, posed like a face (frontal = fronto-parallel).
 Mesh flat_target_mesh(double size_mm = 600.0);
 
-// The intubation tube (closed cylinder, 22 mm diameter) in CT LPS mm: it starts inside the
-// mouth and leaves it anteriorly, tilted 30 deg inferiorly from the anterior axis. Mouth = the skin's most anterior
-// point (nose tip) + 33 mm inferior + 15 mm posterior (docs/simulator.md).
-Mesh tube_mesh(const Mesh& skin);
-
 // The CT skin moved as SimulateOptions::skin_offset_mm / skin_deform_mm say (deterministic for
 // the seed); the mesh itself when both are 0.
 Mesh patient_skin(const Mesh& ct_skin, const SimulateOptions& options);
@@ -94,8 +103,6 @@ Mesh patient_skin(const Mesh& ct_skin, const SimulateOptions& options);
 Mesh warp_head(const Mesh& skin, const Vec3& centre, const Vec3& scale, const std::vector<Vec3>& bump_centres = {}, double bump_mm = 0,
                double bump_radius_mm = 12);
 
-enum class SceneLabel : uint8_t { kBackground = 0, kSkin = 1, kTube = 2 };
-
 // The noise-free truth every frame of a simulation shares.
 struct SimulatedScene {
   PinholeCamera camera;
@@ -105,6 +112,8 @@ struct SimulatedScene {
   Image<Vec3f> normal;     // unit normal in the camera frame, toward the camera side of the surface
   Image<uint8_t> invalid;  // 1 = no depth in any frame: grazing, stereo occlusion shadow, edge halo
   double background_z_mm = 0;
+  OccluderLayout occluders;  // every occluder parameter used
+  Image<float> noise_gain;   // per-pixel depth noise multiplier (the noise texture)
 };
 SimulatedScene render_scene(const Mesh& skin, const SimulateOptions& options);
 
