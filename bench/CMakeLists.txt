@@ -15,3 +15,9 @@ add_executable(facereg_verdict_study ${CMAKE_CURRENT_SOURCE_DIR}/study/verdict_s
 target_compile_options(facereg_verdict_study PRIVATE ${FACEREG_WARNINGS})
 target_link_libraries(facereg_verdict_study PRIVATE facereg)
 target_compile_definitions(facereg_verdict_study PRIVATE FACEREG_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# The operating-room envelope (issue 8, docs/benchmarks.md): head turns x distances x occluders x noise.
+add_executable(facereg_envelope_study ${CMAKE_CURRENT_SOURCE_DIR}/study/envelope_study.cpp)
+target_compile_options(facereg_envelope_study PRIVATE ${FACEREG_WARNINGS})
+target_link_libraries(facereg_envelope_study PRIVATE facereg)
+target_compile_definitions(facereg_envelope_study PRIVATE FACEREG_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

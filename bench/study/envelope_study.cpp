@@ -1,0 +1,152 @@
+// The operating-room envelope (issue 8, docs/benchmarks.md): simulated captures of the sample CT
+// drawn at random over head turns (yaw -60..60, pitch -30..30, roll 0/+-20 deg), distances
+// (400-700 mm), occluders (none; tube; tube + tape; tube + tape + drape to the chin; the tube
+// towards the chest or a side) and sensor noise (1x, 2x the D415 model, with a +-30 % noise
+// texture), each registered with the default pipeline and its fine
+// transform scored against the truth. The goal: >= 95 % registered with max TRE < 1.5 mm, none
+// accepted with max TRE >= 2 mm.
+//
+//   build/bin/facereg_envelope_study [--n N] [--seed S] [--no-search] [CT] > envelope.md
+//
+// The draw is seeded (default 1): the same N and seed give the same captures. Every capture has a
+// seed of its own, so the occluders' drawn parameters (tube side and bend, tape) vary too. A pose
+// whose face leaves the view (the simulator refuses it) is counted and skipped.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "facereg/core/error.hpp"
+#include "facereg/core/select.hpp"
+#include "facereg/evaluate/evaluate.hpp"
+#include "facereg/face/ct_face.hpp"
+#include "facereg/pipeline/register.hpp"
+#include "facereg/simulate/simulate.hpp"
+#include "facereg/skin/skin.hpp"
+#include "facereg/volume/read_volume.hpp"
+
+using namespace facereg;
+
+namespace {
+
+const char* const kOccluders[] = {"none", "tube", "tube+tape", "tube+tape+drape"};
+constexpr int kOccluderLevels = 4;
+
+// Dresses the face for occluder level 0-3 (kOccluders). The tube leaves towards the chest or
+// to either side (drawn), its bend and diameter are drawn by the simulator from the capture's
+// seed, and every capture has a noise texture (a unit noisier in one corner than another).
+void dress(SimulateOptions& o, int level, std::mt19937_64& rng) {
+  const TubeSide sides[] = {TubeSide::kChest, TubeSide::kLeft, TubeSide::kRight};
+  o.tube = level >= 1;
+  o.tube_side = sides[std::uniform_int_distribution<int>(0, 2)(rng)];
+  o.tape = level >= 2;
+  o.drape = level >= 3 ? DrapeEdge::kChin : DrapeEdge::kNone;
+  o.noise_texture = 0.3;
+}
+
+struct Group {
+  int captures = 0, registered = 0, good = 0, wrong_accepted = 0;
+};
+
+struct Args {
+  int n = 192;
+  uint64_t seed = 1;
+  bool search = true;
+  std::string ct = std::string(FACEREG_SOURCE_DIR) + "/data/sample/ct.nrrd";
+};
+
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string s = argv[i];
+    if (s == "--no-search")
+      a.search = false;
+    else if (s == "--n" && i + 1 < argc)
+      a.n = std::max(1, std::atoi(argv[++i]));
+    else if (s == "--seed" && i + 1 < argc)
+      a.seed = std::strtoull(argv[++i], nullptr, 10);
+    else
+      a.ct = s;
+  }
+  return a;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args args = parse(argc, argv);
+  RegisterOptions options;
+  options.surface_search = args.search;
+  const Volume ct = read_volume(args.ct);
+  SkinInfo info;
+  const Mesh skin = extract_skin(ct, {}, &info);
+  const FaceDetector detector;
+  const CtModel model = make_ct_model(skin, find_ct_face(skin, detector).landmarks);
+  TreTargetOptions to;
+  to.iso_hu = static_cast<float>(info.iso_hu);
+  const std::vector<Vec3> targets = tre_targets(ct, to);
+
+  std::mt19937_64 rng(args.seed);
+  std::uniform_real_distribution<double> yaw(-60, 60), pitch(-30, 30), distance(400, 700);
+  const double rolls[] = {0, -20, 20};
+  std::printf("| # | yaw | pitch | roll | mm | occluders | noise | path | verdict | TRE mean / max (mm) | s |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  Group all, by[kOccluderLevels][2];
+  int out_of_view = 0;
+  std::vector<double> seconds;
+  for (int i = 0; i < args.n; ++i) {
+    SimulateOptions so;
+    so.yaw_deg = yaw(rng);
+    so.pitch_deg = pitch(rng);
+    so.roll_deg = rolls[i % 3];
+    so.distance_mm = distance(rng);
+    const int level = (i / 3) % kOccluderLevels;
+    const int noise = (i / (3 * kOccluderLevels)) % 2;
+    so.noise = noise ? 2.0 : 1.0;
+    so.seed = args.seed * 100000 + static_cast<uint64_t>(i);
+    dress(so, level, rng);
+    Simulation sim;
+    try {
+      sim = simulate(skin, so);
+    } catch (const InputError&) {
+      ++out_of_view;
+      continue;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const Registration r = register_capture(model, sim.frames[0], detector, options);
+    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    const bool has_fine = r.ok || r.stage == "verdict";
+    TreStats t;
+    if (has_fine) t = compute_tre(targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
+    for (Group* g : {&all, &by[level][noise]}) {
+      ++g->captures;
+      g->registered += r.ok;
+      g->good += r.ok && t.max_mm < 1.5;
+      g->wrong_accepted += r.ok && t.max_mm >= 2.0;
+    }
+    char tre[48] = "-";
+    if (has_fine) std::snprintf(tre, sizeof tre, "%.2f / %.2f", t.mean_mm, t.max_mm);
+    const std::string verdict = r.ok ? "ok" : "refused (" + (r.rule.empty() ? r.stage : r.rule) + ")";
+    std::printf("| %d | %+.0f | %+.0f | %+.0f | %.0f | %s%s | %.0fx | %s | %s | %s | %.2f |\n", i, so.yaw_deg, so.pitch_deg, so.roll_deg,
+                so.distance_mm, kOccluders[level], so.tube ? (std::string(" (") + to_string(so.tube_side) + ")").c_str() : "", so.noise,
+                r.camera_landmarks.path.empty() ? "-" : r.camera_landmarks.path.c_str(), verdict.c_str(), tre, seconds.back());
+    std::fflush(stdout);
+  }
+
+  std::printf("\n| occluders | noise | captures | registered | max TRE < 1.5 mm | accepted with max TRE >= 2 mm |\n");
+  std::printf("|---|---|---|---|---|---|\n");
+  for (int l = 0; l < kOccluderLevels; ++l)
+    for (int n = 0; n < 2; ++n) {
+      const Group& g = by[l][n];
+      std::printf("| %s | %dx | %d | %d | %d | %d |\n", kOccluders[l], n + 1, g.captures, g.registered, g.good, g.wrong_accepted);
+    }
+  const double pct = all.captures ? 100.0 * all.good / all.captures : 0.0;
+  std::printf(
+      "\nAll: %d captures (%d poses left the view, skipped); registered %d; registered with max TRE < 1.5 mm: %d (%.1f %%); "
+      "accepted with max TRE >= 2 mm: %d. Registration time per capture: median %.3f s, 90th percentile %.3f s, max %.3f s.\n",
+      all.captures, out_of_view, all.registered, all.good, pct, all.wrong_accepted, median(seconds), quantile(seconds, 0.9),
+      seconds.empty() ? 0.0 : *std::max_element(seconds.begin(), seconds.end()));
+  return all.wrong_accepted == 0 && pct >= 95.0 ? 0 : 1;
+}
