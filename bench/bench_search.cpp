@@ -1,6 +1,9 @@
 // The landmark-free surface search (coarse/surface_search.hpp) on a capture dlib cannot read
-// (yaw 50 deg), on 1 and 2 screening/polishing threads; and the whole register_capture there.
+// (yaw 50 deg), on 1 and 2 screening/polishing threads; the whole register_capture there, and on
+// intubated captures (the occluders removed first).
 #include <benchmark/benchmark.h>
+
+#include <string>
 
 #include "bench_sample.hpp"
 
@@ -53,6 +56,32 @@ void BM_RegisterTurnedCapture(benchmark::State& state) {
   state.counters["ok"] = ok;
 }
 BENCHMARK(BM_RegisterTurnedCapture)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Intubated: /0 frontal at 500 mm (the landmark path), /1 turned 40 deg, pitch -10, 650 mm (no
+// face found: the occluders removed, then the surface search).
+void BM_RegisterOccludedCapture(benchmark::State& state) {
+  const Sample& s = sample();
+  SimulateOptions so;
+  so.tube = true;
+  so.seed = 5;
+  if (state.range(0) == 1) {
+    so.yaw_deg = 40;
+    so.pitch_deg = -10;
+    so.distance_mm = 650;
+  }
+  const Capture cap = simulate(s.skin, so).frames.front();
+  bool ok = false;
+  std::string path;
+  for (auto _ : state) {
+    const Registration r = register_capture(s.model, cap, s.detector);
+    ok = r.ok;
+    path = r.camera_landmarks.path;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["ok"] = ok;
+  state.SetLabel(path);
+}
+BENCHMARK(BM_RegisterOccludedCapture)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace facereg::benchdata

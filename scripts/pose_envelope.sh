@@ -4,6 +4,7 @@
 # print a Markdown table (path used, status, TRE). Needs a build and the sample (run_main.sh),
 # and python3 (to read the JSON outputs; not installed by scripts/setup.sh).
 #   bash scripts/pose_envelope.sh [OUT_DIR]     (default out/envelope)
+# Environment: ROLLS (default "0 30"), SIM_ARGS (more simulate options, e.g. "--tube --noise 2").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=build/bin/facereg
@@ -15,11 +16,11 @@ mkdir -p "$out"
 [ -f "$out/ct_model/ct_face.json" ] || $bin ct-face --ct "$ct" --out "$out/ct_model" 2>/dev/null
 echo "| yaw | pitch | roll | path | status | TRE mean / max (mm) | registration (s) |"
 echo "|---|---|---|---|---|---|---|"
-for roll in 0 30; do
+for roll in ${ROLLS:-0 30}; do
   for pitch in -30 0 30; do
     for yaw in -60 -45 -30 0 30 45 60; do
       d="$out/y${yaw}_p${pitch}_r${roll}"
-      if ! $bin simulate --ct "$ct" --out "$d" --yaw "$yaw" --pitch "$pitch" --roll "$roll" --distance 550 --seed 3 2>/dev/null; then
+      if ! $bin simulate --ct "$ct" --out "$d" --yaw "$yaw" --pitch "$pitch" --roll "$roll" --distance 550 --seed 3 ${SIM_ARGS:-} 2>/dev/null; then
         echo "| $yaw | $pitch | $roll | - | face out of view | - | - |"
         continue
       fi

@@ -56,13 +56,15 @@ void print(const Registration& r) {
   const Evidence& e = r.evidence;
   std::printf(
       "  ok=%d stage=%s reason=%s path=%s lifted=%d coarse inl %zu/%zu rms %.2f | pts %zu it %d %s | inl %.3f rmse %.3f sig %.3f ratio "
-      "%.2f ovl %.2f lm %.2f/%.2f dR %.2f dt %.2f cells %d biased %d maxbias %.3f (z %.1f) chi2 %.2f spread %.2f | fine %.1f ms total %.0f "
+      "%.2f ovl %.2f lm %.2f/%.2f dR %.2f dt %.2f cells %d biased %d maxbias %.3f (z %.1f) chi2 %.2f spread %.2f | occluders %.0f "
+      "landmarks %.0f coarse %.0f fine %.1f verdict %.0f total %.0f "
       "ms\n",
       r.ok, r.stage.c_str(), r.reason.c_str(), r.camera_landmarks.path.c_str(), r.camera_landmarks.lifted, r.coarse.inlier_ids.size(),
       r.coarse.ids.size(), r.coarse.rms_mm, e.face_points, r.fine.iterations, r.fine.convergence.c_str(), e.inlier_fraction,
       e.inlier_rmse_mm, e.expected_sigma_mm, e.noise_ratio, e.overlap, e.landmark_residual_mm, e.landmark_residual_max_mm,
       e.fine_coarse_rotation_deg, e.fine_coarse_translation_mm, e.cells, e.biased_cells, e.max_cell_bias_mm, e.max_cell_bias_z, e.cell_chi2,
-      e.tre_spread_mm, 1e3 * r.timing.fine_s, 1e3 * r.timing.total_s);
+      e.tre_spread_mm, 1e3 * r.timing.occluders_s, 1e3 * r.timing.landmarks_s, 1e3 * r.timing.coarse_s, 1e3 * r.timing.fine_s,
+      1e3 * r.timing.verdict_s, 1e3 * r.timing.total_s);
 }
 
 TEST(Register, PoseSetMeetsTheAccuracyTargets) {
@@ -215,10 +217,48 @@ TEST(Register, FarTurnedHeadsRegisterBySurfaceSearch) {
   const Registration t = register_capture(s.model, sim.frames[0], s.detector);
   print(t);
   if (t.ok) {
-    EXPECT_LT(compute_tre(ct.tre_targets, t.ct_to_camera, sim.scene.pose.ct_to_camera).max_mm, 1.0);
+    // Registered since the tube is found and left out (issue 8); it was refused before. 650 mm
+    // and a turned head: the issue's envelope bound for a registration, 1.5 mm.
+    EXPECT_LT(compute_tre(ct.tre_targets, t.ct_to_camera, sim.scene.pose.ct_to_camera).max_mm, 1.5);
   } else {
     EXPECT_NE(t.reason.find("no face found"), std::string::npos) << t.reason;
   }
+}
+
+// Intubated (issue 8): the tube stands off the face, is found in the depth and left out of the
+// crop, the depth picture and the search; the face registers at every pose below with max TRE
+// < 1 mm, whichever path found the pose. A different head with a tube is still refused.
+TEST(Register, IntubatedCapturesRegister) {
+  const auto& s = shared();
+  const auto& ct = test::prepared_ct();
+  struct Case {
+    Pose pose;
+    double noise;
+  };
+  const Case cases[] = {
+      {{0, 0, 500, 0.001, true}, 1},
+      {{30, 0, 550, 0.001, true}, 1},
+      {{-30, 0, 550, 0.0001, true}, 1},
+      {{0, 15, 600, 0.001, true}, 1},
+  };
+  for (const Case& c : cases) {
+    SimulateOptions so = options_for(c.pose, 31);
+    so.noise = c.noise;
+    const Simulation sim = simulate(ct.skin, so);
+    const Registration r = register_capture(s.model, sim.frames[0], s.detector);
+    const TreStats tre = compute_tre(ct.tre_targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
+    std::printf("%s noise %.0fx: path %s, occluder px %zu, TRE max %.2f mm\n", describe(c.pose).c_str(), c.noise,
+                r.camera_landmarks.path.c_str(), r.occluder_pixels, tre.max_mm);
+    print(r);
+    EXPECT_GT(r.occluder_pixels, 500u) << describe(c.pose);
+    EXPECT_TRUE(r.ok) << describe(c.pose) << ": " << r.reason;
+    EXPECT_LT(tre.max_mm, 1.0) << describe(c.pose);
+  }
+  const FaceFrame& f = s.model.region.frame;
+  const Mesh other = warp_head(ct.skin, ct.head_centre, Vec3(1.06, 0.95, 1.04), {f.origin + f.axes * Vec3(0, 50, 5)}, 3.0);
+  const Registration r = register_capture(s.model, simulate(other, options_for({30, 0, 550, 0.001, true}, 31)).frames[0], s.detector);
+  print(r);
+  EXPECT_FALSE(r.ok);
 }
 
 // The depth path: a blank colour frame (no light) still registers, from the depth surface.

@@ -60,6 +60,7 @@ nlohmann::json registration_json(const Registration& r, const CtModel& model, co
                   {"expected_sigma_mm", e.expected_sigma_mm},
                   {"median_depth_mm", e.median_depth_mm},
                   {"face_points", e.face_points},
+                  {"occluder_pixels", r.occluder_pixels},
                   {"correspondences", e.correspondences},
                   {"fine_converged", r.fine.converged},
                   {"fine_convergence", r.fine.convergence},
@@ -84,8 +85,11 @@ nlohmann::json registration_json(const Registration& r, const CtModel& model, co
   if (r.camera_landmarks.path == "surface_search")
     j["surface_search"] = {{"yaw_deg", r.search.yaw_deg},
                            {"pitch_deg", r.search.pitch_deg},
+                           {"roll_deg", r.search.roll_deg},
                            {"score", r.search.score},
                            {"runner_up_score", r.search.runner_up_score},
+                           {"forehead_nose_seen", r.search.evidence},
+                           {"runner_up_forehead_nose_seen", r.search.runner_up_evidence},
                            {"hypotheses", r.search.hypotheses}};
   j["capture"] = {{"dir", a.capture}, {"frame", a.frame}, {"frames_fused", frames}, {"depth_scale", cap.depth_scale}};
   j["ct"] = a.ct_model.empty() ? a.ct : a.ct_model;
@@ -144,6 +148,7 @@ int run_register(const RegisterArgs& a) {
                    {"ct_face", ct_face_s},
                    {"ct_target", model.timing.target_s},
                    {"landmarks", r.timing.landmarks_s},
+                   {"occluders", r.timing.occluders_s},
                    {"coarse", r.timing.coarse_s},
                    {"crop", r.timing.crop_s},
                    {"fine", r.timing.fine_s},

@@ -145,12 +145,12 @@ int count_frames(const std::string& dir) {
   return static_cast<int>(files.size());
 }
 
-std::vector<Vec3> depth_points(const Capture& cap) {
+std::vector<Vec3> depth_points(const Capture& cap, const Image<uint8_t>* skip) {
   std::vector<Vec3> pts;
   pts.reserve(cap.depth.data.size());
   for (int y = 0; y < cap.depth.height; ++y)
     for (int x = 0; x < cap.depth.width; ++x)
-      if (cap.depth(x, y)) pts.push_back(cap.camera.unproject(x, y, cap.depth_mm(x, y)));
+      if (cap.depth(x, y) && !(skip && (*skip)(x, y))) pts.push_back(cap.camera.unproject(x, y, cap.depth_mm(x, y)));
   return pts;
 }
 

@@ -5,6 +5,7 @@
 
 #include "facereg/core/parallel.hpp"
 #include "facereg/core/select.hpp"
+#include "facereg/fine/point_index.hpp"
 
 namespace facereg {
 namespace {
@@ -12,7 +13,7 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 
 // The camera z below which `fraction` of the points lie: a robust "nearest", not fooled by a
-// tube or a few stray pixels in front of the face.
+// few stray pixels in front of the face.
 double z_percentile(const std::vector<Vec3>& pts, double fraction) {
   std::vector<double> z;
   z.reserve(pts.size());
@@ -35,30 +36,50 @@ Vec3 front_centroid(const std::vector<Vec3>& pts) {
 }
 
 struct Hypothesis {
-  double yaw = 0, pitch = 0;
+  double yaw = 0, pitch = 0, roll = 0;
   Rigid pose = Rigid::Identity();
   double score = -1;
+  double evidence = 0;
 };
 
+bool by_score(const Hypothesis& a, const Hypothesis& b) { return a.score > b.score; }
+
+// The CT target points of the forehead (above the brows) and the nose (dorsum to tip): rigid,
+// and what a tube, tape, eye pads or a drape to the chin leave in view.
+std::vector<size_t> forehead_and_nose(const FineTarget& target, const FaceFrame& f) {
+  const double d = f.interocular_mm;
+  std::vector<size_t> out;
+  for (size_t i = 0; i < target.size(); ++i) {
+    const Vec3 q = f.local(target.points[i].cast<double>());
+    const bool forehead = q.y() > 0.3 * d && q.y() < 1.2 * d && std::abs(q.x()) < 0.6 * d;
+    const bool nose = q.y() < 0 && q.y() > f.nose_base_v_mm && std::abs(q.x()) < 0.25 * d && q.z() > 0.15 * d;
+    if (forehead || nose) out.push_back(i);
+  }
+  return out;
+}
+
 }  // namespace
+
+std::vector<Vec3> head_points(const std::vector<Vec3>& camera_points, double head_depth_mm) {
+  const double zmin = z_percentile(camera_points, 0.02);
+  std::vector<Vec3> head;
+  for (const Vec3& p : camera_points)
+    if (p.z() < zmin + head_depth_mm) head.push_back(p);
+  return head;
+}
 
 SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& frame, const std::vector<Vec3>& camera_points,
                                    const SurfaceSearchOptions& o) {
   SurfaceSearchResult res;
-  if (camera_points.empty() || target.size() == 0) {
+  if (camera_points.empty() || target.size() == 0 || o.rounds.empty()) {
     res.reason = "no depth points";
     return res;
   }
-  const double zmin = z_percentile(camera_points, 0.02);
-  std::vector<Vec3> head;
-  for (const Vec3& p : camera_points)
-    if (p.z() < zmin + o.head_depth_mm) head.push_back(p);
+  const std::vector<Vec3> head = head_points(camera_points, o.head_depth_mm);
   if (head.size() < 500) {
     res.reason = "only " + std::to_string(head.size()) + " depth points on the head";
     return res;
   }
-  const std::vector<Vec3> screen = evenly_spaced(head, o.screen_points);
-  const std::vector<Vec3> polish = evenly_spaced(head, o.polish_points);
   const Vec3 cam_front = front_centroid(head);
 
   // Frontal: face u (subject's left) -> camera +x, v (up) -> -y, w (out of the face) -> -z.
@@ -70,60 +91,98 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
   icp.noise_sigma_mm = o.noise_sigma_mm;
   auto score_of = [&](const FineResult& f) { return static_cast<double>(f.inliers) / static_cast<double>(f.source_points); };
 
-  // Every (yaw, pitch) start is independent: screened on `threads` workers, each taking every
-  // threads-th start; the order of `hyps` (and so the result) does not depend on the split.
-  std::vector<Hypothesis> all;
+  std::vector<Hypothesis> hyps;
   for (double yaw : o.yaw_deg)
-    for (double pitch : o.pitch_deg) {
-      Hypothesis h;
-      h.yaw = yaw;
-      h.pitch = pitch;
-      all.push_back(h);
-    }
-  auto screen_one = [&](Hypothesis& h) {
-    Rigid pose = Rigid::Identity();
-    pose.linear() =
-        (Eigen::AngleAxisd(h.pitch * kDeg, Vec3::UnitX()) * Eigen::AngleAxisd(h.yaw * kDeg, Vec3::UnitY())).toRotationMatrix() * frontal;
-    // Place it: the CT skin nearest to the camera (facing it) onto the capture's nearest part.
+    for (double pitch : o.pitch_deg)
+      for (double roll : o.roll_deg) {
+        Hypothesis h;
+        h.yaw = yaw;
+        h.pitch = pitch;
+        h.roll = roll;
+        h.pose.linear() = (Eigen::AngleAxisd(roll * kDeg, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch * kDeg, Vec3::UnitX()) *
+                           Eigen::AngleAxisd(yaw * kDeg, Vec3::UnitY()))
+                              .toRotationMatrix() *
+                          frontal;
+        hyps.push_back(h);
+      }
+  const int workers = o.threads > 0 ? o.threads : default_workers();
+  // Place each start: the CT skin nearest to the camera (facing it) onto the capture's nearest part.
+  for_each_parallel(hyps, workers, [&](Hypothesis& h) {
     std::vector<Vec3> facing;
     for (size_t i = 0; i < target.size(); ++i)
-      if ((pose.linear() * target.normals[i].cast<double>()).z() < -0.3) facing.push_back(pose.linear() * target.points[i].cast<double>());
+      if ((h.pose.linear() * target.normals[i].cast<double>()).z() < -0.3)
+        facing.push_back(h.pose.linear() * target.points[i].cast<double>());
     if (facing.empty()) return;  // score stays -1: dropped
-    pose.translation() = cam_front - front_centroid(facing);
-    FineOptions screen_icp = icp;
-    screen_icp.max_iterations = o.screen_iterations;
-    const FineResult f = fine_register(target, screen, pose, screen_icp);
-    h.pose = f.ct_to_camera;
-    h.score = score_of(f);
-  };
-  const int workers = o.threads > 0 ? o.threads : default_workers();
-  for_each_parallel(all, workers, screen_one);
-  std::vector<Hypothesis> hyps;
-  for (const Hypothesis& h : all)
-    if (h.score >= 0) hyps.push_back(h);
+    h.pose.translation() = cam_front - front_centroid(facing);
+    h.score = 0;
+  });
+  hyps.erase(std::remove_if(hyps.begin(), hyps.end(), [](const Hypothesis& h) { return h.score < 0; }), hyps.end());
   res.hypotheses = static_cast<int>(hyps.size());
   if (hyps.empty()) {
     res.reason = "no hypothesis faced the camera";
     return res;
   }
-  std::stable_sort(hyps.begin(), hyps.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.score > b.score; });
-  hyps.resize(std::min<size_t>(hyps.size(), std::max(1, o.polished)));
-  icp.max_iterations = o.polish_iterations;
-  for_each_parallel(hyps, workers, [&](Hypothesis& h) {
-    const FineResult f = fine_register(target, polish, h.pose, icp);
-    h.pose = f.ct_to_camera;
-    h.score = score_of(f);
-  });
-  std::stable_sort(hyps.begin(), hyps.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.score > b.score; });
-  res.ct_to_camera = hyps[0].pose;
-  res.yaw_deg = hyps[0].yaw;
-  res.pitch_deg = hyps[0].pitch;
-  res.score = hyps[0].score;
+  // Coarse to fine. Every hypothesis of a round is independent: on `workers` threads, and the
+  // order of `hyps` (so the result) does not depend on the split; stable sorts keep ties in order.
+  for (const SurfaceSearchRound& round : o.rounds) {
+    const std::vector<Vec3> pts = evenly_spaced(head, round.points);
+    FineOptions ro = icp;
+    ro.max_iterations = round.iterations;
+    for_each_parallel(hyps, workers, [&](Hypothesis& h) {
+      const FineResult f = fine_register(target, pts, h.pose, ro);
+      h.pose = f.ct_to_camera;
+      h.score = score_of(f);
+    });
+    std::stable_sort(hyps.begin(), hyps.end(), by_score);
+    hyps.resize(std::min(hyps.size(), std::max<size_t>(1, round.keep)));
+  }
+  auto apart = [&](const Hypothesis& a, const Hypothesis& b) {
+    return rotation_angle_deg(a.pose.linear() * b.pose.linear().transpose()) > 20.0;
+  };
+  std::vector<Hypothesis> close;  // the winner and every rival far from it that scores about as well
+  close.push_back(hyps[0]);
   for (size_t i = 1; i < hyps.size(); ++i)
-    if (rotation_angle_deg(hyps[i].pose.linear() * hyps[0].pose.linear().transpose()) > 20.0)
+    if (apart(hyps[i], hyps[0])) {
       res.runner_up_score = std::max(res.runner_up_score, hyps[i].score);
-  if (res.runner_up_score > o.max_runner_up_ratio * res.score) {
-    res.reason = "ambiguous: two poses over 20 deg apart fit the surface about equally";
+      if (hyps[i].score > o.max_runner_up_ratio * hyps[0].score) close.push_back(hyps[i]);
+    }
+  if (close.size() > 1) {
+    // More evidence: the share of the CT forehead and nose facing the camera under each pose
+    // that has a capture point within 3 sigma (at least 2 mm) of it.
+    std::vector<Vec3f> hf;
+    hf.reserve(head.size());
+    for (const Vec3& p : head) hf.push_back(p.cast<float>());
+    const PointIndex index(std::move(hf));
+    const std::vector<size_t> rigid = forehead_and_nose(target, frame);
+    const float radius = static_cast<float>(std::max(2.0, 3.0 * o.noise_sigma_mm));
+    for (Hypothesis& h : close) {
+      size_t facing = 0, seen = 0;
+      for (size_t i : rigid) {
+        if ((h.pose.linear() * target.normals[i].cast<double>()).z() > -0.3) continue;
+        ++facing;
+        seen += index.nearest((h.pose * target.points[i].cast<double>()).cast<float>(), radius) >= 0;
+      }
+      h.evidence = facing ? static_cast<double>(seen) / static_cast<double>(facing) : 0.0;
+    }
+    std::stable_sort(close.begin(), close.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.evidence > b.evidence; });
+    res.evidence = close[0].evidence;
+    // The best rival far from the one the evidence picked.
+    for (size_t i = 1; i < close.size(); ++i)
+      if (apart(close[i], close[0])) res.runner_up_evidence = std::max(res.runner_up_evidence, close[i].evidence);
+  }
+  const Hypothesis& best = close[0];
+  res.ct_to_camera = best.pose;
+  res.yaw_deg = best.yaw;
+  res.pitch_deg = best.pitch;
+  res.roll_deg = best.roll;
+  res.score = best.score;
+  if (close.size() > 1 && !(res.evidence > 0 && res.evidence >= o.evidence_margin * res.runner_up_evidence)) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "ambiguous: two poses over 20 deg apart fit the surface about equally (%.2f, %.2f) and see about as much of "
+                  "the forehead and nose (%.2f, %.2f)",
+                  hyps[0].score, res.runner_up_score, res.evidence, res.runner_up_evidence);
+    res.reason = buf;
     return res;
   }
   res.ok = true;

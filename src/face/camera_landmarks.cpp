@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "facereg/core/parallel.hpp"
 #include "facereg/face/ct_face.hpp"
 #include "facereg/render/rasterize.hpp"
 
@@ -27,11 +28,15 @@ constexpr int kSmoothPasses = 3;
 // Depth for the picture: repeatedly, the mean of the valid depths within 5 x 5 px and 5 mm of their median.
 // The raw D415 noise and its 1 % dropouts turn the normal-angle shading into speckle that
 // defeats dlib's HOG detector; a 5 x 5 mean cuts the noise ~5x and fills isolated dropouts.
-Image<float> smoothed_depth_mm(const Capture& cap) {
+// Only pixels nearer than z_max and not in `skip` take part (the rest of the image is not pictured).
+Image<float> smoothed_depth_mm(const Capture& cap, double z_max, const Image<uint8_t>* skip) {
   const int w = cap.depth.width, h = cap.depth.height;
   Image<float> in(w, h, 0.0f);
   for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) in(x, y) = static_cast<float>(cap.depth_mm(x, y));
+    for (int x = 0; x < w; ++x) {
+      const double z = cap.depth_mm(x, y);
+      if (z > 0 && z <= z_max && !(skip && (*skip)(x, y))) in(x, y) = static_cast<float>(z);
+    }
   Image<float> out(w, h, 0.0f);
   for (int pass = 0; pass < kSmoothPasses; ++pass) {
     std::vector<float> v;
@@ -63,15 +68,16 @@ Image<float> smoothed_depth_mm(const Capture& cap) {
 
 }  // namespace
 
-Mesh depth_mesh(const Capture& cap, double max_range_mm) {
+Mesh depth_mesh(const Capture& cap, double max_range_mm, const Image<uint8_t>* skip) {
   const int w = cap.depth.width, h = cap.depth.height;
-  const Image<float> depth = smoothed_depth_mm(cap);
   std::vector<double> valid;
-  for (float d : depth.data)
-    if (d > 0) valid.push_back(d);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (cap.depth(x, y) && !(skip && (*skip)(x, y))) valid.push_back(cap.depth_mm(x, y));
   Mesh m;
   if (valid.empty()) return m;
   const double z_max = quantile(std::move(valid), 0.02) + max_range_mm;
+  const Image<float> depth = smoothed_depth_mm(cap, z_max, skip);
 
   Image<int> vid(w, h, -1);
   for (int y = 0; y < h; ++y)
@@ -164,43 +170,123 @@ CameraLandmarks lift_all(const Capture& cap, const Landmarks2D& lm2, const std::
   return c;
 }
 
+// A face found on a rendered view of the depth surface, back in the colour frame: the rendered
+// surface point under each landmark, projected, then lifted as on the colour path.
+CameraLandmarks lift_depth_landmarks(const Capture& cap, const Landmarks2D& found, const OrthoView& view, const RenderResult& rr,
+                                     const CameraLandmarkOptions& o) {
+  Landmarks2D in_color = found;
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    const int x = static_cast<int>(std::lround(found.px[i].x())), y = static_cast<int>(std::lround(found.px[i].y()));
+    if (!rr.triangle.contains(x, y) || rr.triangle(x, y) < 0) {
+      in_color.px[i] = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+      continue;
+    }
+    const Vec3 p = view.pixel_ray_origin(found.px[i].x(), found.px[i].y()) + rr.depth(x, y) * view.forward;
+    in_color.px[i] = cap.camera.project(p);
+  }
+  return lift_all(cap, in_color, "depth", o);
+}
+
 // The depth path: the depth surface rendered like the CT face picture, from the camera's own
 // direction and a few turned ones (a head turned away from the camera is frontal in one).
-std::optional<CameraLandmarks> detect_on_depth(const Capture& cap, const FaceDetector& det, const CameraLandmarkOptions& o) {
-  const Mesh mesh = depth_mesh(cap);
+std::optional<CameraLandmarks> detect_on_depth(const Capture& cap, const FaceDetector& det, const CameraLandmarkOptions& o,
+                                               const Image<uint8_t>* skip) {
+  const Mesh mesh = depth_mesh(cap, 180.0, skip);
   if (mesh.triangles.size() < 1000) return std::nullopt;
-  for (double yaw : {0.0, 25.0, -25.0, 45.0, -45.0}) {
-    const Eigen::AngleAxisd turn(yaw * M_PI / 180.0, Vec3::UnitY());
-    const Vec3 face_dir = turn * Vec3(0, 0, -1);  // from the head toward the viewer
-    const OrthoView view = face_view(mesh, face_dir, Vec3(0, -1, 0), o.fallback_mm_per_px, 10.0);
-    const RenderResult rr = render_ortho(mesh, view);
-    const auto found = det.detect(normal_angle_picture(rr, view), 1);
-    if (!found) continue;
-    // Back to the colour frame: the rendered surface point under each landmark, projected.
-    Landmarks2D in_color = *found;
-    for (int i = 0; i < kLandmarkCount; ++i) {
-      const int x = static_cast<int>(std::lround(found->px[i].x())), y = static_cast<int>(std::lround(found->px[i].y()));
-      if (!rr.triangle.contains(x, y) || rr.triangle(x, y) < 0) {
-        in_color.px[i] = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
-        continue;
-      }
-      const Vec3 p = view.pixel_ray_origin(found->px[i].x(), found->px[i].y()) + rr.depth(x, y) * view.forward;
-      in_color.px[i] = cap.camera.project(p);
-    }
-    return lift_all(cap, in_color, "depth", o);
+  // The views are independent: rendered and detected a core's worth at a time, the first view
+  // (in the given order) with a face wins, whatever the split.
+  struct View {
+    double yaw = 0;
+    OrthoView view;
+    RenderResult rr;
+    std::optional<Landmarks2D> found;
+  };
+  const size_t workers = static_cast<size_t>(default_workers());
+  for (size_t first = 0; first < o.fallback_views_deg.size(); first += workers) {
+    std::vector<View> batch;
+    for (size_t i = first; i < std::min(o.fallback_views_deg.size(), first + workers); ++i)
+      batch.push_back({o.fallback_views_deg[i], {}, {}, {}});
+    for_each_parallel(batch, static_cast<int>(batch.size()), [&](View& v) {
+      const Eigen::AngleAxisd turn(v.yaw * M_PI / 180.0, Vec3::UnitY());
+      const Vec3 face_dir = turn * Vec3(0, 0, -1);  // from the head toward the viewer
+      v.view = face_view(mesh, face_dir, Vec3(0, -1, 0), o.fallback_mm_per_px, 10.0);
+      v.rr = render_ortho(mesh, v.view);
+      v.found = det.detect(normal_angle_picture(v.rr, v.view), o.fallback_upsample);
+    });
+    for (const View& v : batch)
+      if (v.found) return lift_depth_landmarks(cap, *v.found, v.view, v.rr, o);
   }
   return std::nullopt;
 }
 
+// Where the head is in the image, from the depth: the box of the pixels within head_depth_mm of
+// the 2nd-percentile depth (not `skip`), and their median depth.
+struct HeadInImage {
+  int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
+  double depth_mm = 0;
+};
+
+HeadInImage head_in_image(const Capture& cap, double head_depth_mm, const Image<uint8_t>* skip) {
+  HeadInImage head;
+  std::vector<double> z;
+  for (int y = 0; y < cap.depth.height; ++y)
+    for (int x = 0; x < cap.depth.width; ++x)
+      if (cap.depth(x, y) && !(skip && (*skip)(x, y))) z.push_back(cap.depth_mm(x, y));
+  if (z.empty()) return head;
+  const double z_max = quantile(z, 0.02) + head_depth_mm;
+  head.x0 = cap.depth.width;
+  head.y0 = cap.depth.height;
+  std::vector<double> in_head;
+  for (int y = 0; y < cap.depth.height; ++y)
+    for (int x = 0; x < cap.depth.width; ++x) {
+      if (!cap.depth(x, y) || (skip && (*skip)(x, y))) continue;
+      const double d = cap.depth_mm(x, y);
+      if (d > z_max) continue;
+      in_head.push_back(d);
+      head.x0 = std::min(head.x0, x);
+      head.y0 = std::min(head.y0, y);
+      head.x1 = std::max(head.x1, x);
+      head.y1 = std::max(head.y1, y);
+    }
+  head.depth_mm = median(std::move(in_head));
+  return head;
+}
+
+// dlib on the colour frame, cropped to the head (a quarter of the pixels or less: the HOG scan
+// costs per pixel), upsampled only as far as the head's distance says a face needs to fill
+// dlib's 80 px window (each doubling costs 4x, in vain when the face is not there).
+std::optional<Landmarks2D> detect_on_color(const Capture& cap, const FaceDetector& det, const CameraLandmarkOptions& o,
+                                           const Image<uint8_t>* skip) {
+  const Image<uint8_t> gray = to_gray(cap.color);
+  const HeadInImage head = head_in_image(cap, o.head_depth_mm, skip);
+  if (head.x1 < head.x0) return det.detect(gray, o.max_upsample);  // no depth: the whole frame, as before
+  const int mx = (head.x1 - head.x0) / 5 + 10, my = (head.y1 - head.y0) / 5 + 10;
+  const int x0 = std::max(0, head.x0 - mx), y0 = std::max(0, head.y0 - my);
+  const int x1 = std::min(gray.width - 1, head.x1 + mx), y1 = std::min(gray.height - 1, head.y1 + my);
+  Image<uint8_t> crop(x1 - x0 + 1, y1 - y0 + 1);
+  for (int y = y0; y <= y1; ++y)
+    for (int x = x0; x <= x1; ++x) crop(x - x0, y - y0) = gray(x, y);
+  const double face_px = cap.camera.fx * o.face_width_mm / head.depth_mm;
+  int upsample = 0;
+  while (upsample < o.max_upsample && face_px * (1 << upsample) < o.min_face_px) ++upsample;
+  auto found = det.detect(crop, upsample);
+  if (!found) return std::nullopt;
+  const Eigen::Vector2d offset(x0, y0);
+  for (auto& p : found->px) p += offset;
+  found->face_box.translate(offset);
+  return found;
+}
+
 }  // namespace
 
-std::optional<CameraLandmarks> find_camera_landmarks(const Capture& cap, const FaceDetector& det, const CameraLandmarkOptions& o) {
-  if (const auto found = det.detect(to_gray(cap.color), o.max_upsample)) {
+std::optional<CameraLandmarks> find_camera_landmarks(const Capture& cap, const FaceDetector& det, const CameraLandmarkOptions& o,
+                                                     const Image<uint8_t>* skip) {
+  if (const auto found = detect_on_color(cap, det, o, skip)) {
     CameraLandmarks c = lift_all(cap, *found, "color", o);
     if (c.lifted >= 3 || !o.depth_fallback) return c;
   }
   if (!o.depth_fallback) return std::nullopt;
-  return detect_on_depth(cap, det, o);
+  return detect_on_depth(cap, det, o, skip);
 }
 
 }  // namespace facereg

@@ -8,18 +8,23 @@
 #include <mutex>
 
 #include "facereg/core/error.hpp"
+#include "facereg/core/parallel.hpp"
 
 namespace facereg {
 
 std::string default_landmark_model_path() { return "/usr/share/dlib/shape_predictor_68_face_landmarks.dat"; }
 
 struct FaceDetector::Impl {
-  dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
+  // dlib's detector keeps scratch state (the image's HOG pyramid): one copy per core, each used
+  // by one detection at a time. The shape predictor is read-only while predicting: shared.
+  std::vector<dlib::frontal_face_detector> detectors;
+  std::unique_ptr<std::mutex[]> busy;
   dlib::shape_predictor predictor;
-  std::mutex mutex;  // dlib's detector keeps scratch state: one detection at a time
 };
 
 FaceDetector::FaceDetector(const std::string& model_path) : impl_(std::make_unique<Impl>()) {
+  impl_->detectors.assign(static_cast<size_t>(default_workers()), dlib::get_frontal_face_detector());
+  impl_->busy = std::make_unique<std::mutex[]>(impl_->detectors.size());
   std::error_code ec;
   if (!std::filesystem::is_regular_file(model_path, ec))
     throw InputError(model_path + ": dlib 68-landmark model not found (Debian package libdlib-data)");
@@ -39,13 +44,18 @@ std::optional<Landmarks2D> FaceDetector::detect(const Image<uint8_t>& gray, int 
   dlib::array2d<unsigned char> img(gray.height, gray.width);
   for (int y = 0; y < gray.height; ++y)
     for (int x = 0; x < gray.width; ++x) img[y][x] = gray(x, y);
-  std::lock_guard<std::mutex> lock(impl_->mutex);
+  // A free detector, or wait for the first.
+  size_t k = 0;
+  while (k < impl_->detectors.size() && !impl_->busy[k].try_lock()) ++k;
+  if (k == impl_->detectors.size()) impl_->busy[k = 0].lock();
+  std::lock_guard<std::mutex> lock(impl_->busy[k], std::adopt_lock);
+  dlib::frontal_face_detector& detector = impl_->detectors[k];
   // The HOG detector's window is 80x80 px: smaller faces need a larger image. Doubling stops
   // at max_upsample or once the image would exceed 2048 px (then faces are not small).
   double scale = 1.0;
   for (int up = 0;; ++up) {
     std::vector<dlib::rect_detection> found;
-    impl_->detector(img, found);
+    detector(img, found);
     if (!found.empty()) {
       const auto best = std::max_element(found.begin(), found.end(),
                                          [](const auto& a, const auto& b) { return a.detection_confidence < b.detection_confidence; });

@@ -172,7 +172,10 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
 
 SurfaceSearchResult search_capture(const CtModel& model, const std::vector<Vec3>& all, const RegisterOptions& o, const NoiseModel& noise) {
   SurfaceSearchOptions so = o.search;
-  if (!all.empty()) so.noise_sigma_mm = noise.sigma_mm(all[all.size() / 2].z());
+  // The inlier scale at the head's median depth (the noise grows with z^2).
+  std::vector<double> z;
+  for (const Vec3& p : head_points(all, so.head_depth_mm)) z.push_back(p.z());
+  if (!z.empty()) so.noise_sigma_mm = noise.sigma_mm(median(std::move(z)));
   return surface_search(model.target, model.region.frame, all, so);
 }
 
@@ -188,11 +191,18 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
     return reg;
   };
 
-  // 1. Camera landmarks.
+  // 0. Whatever stands off the face (a tube, its connector and hose) is no part of the face:
+  // left out of the landmark detection's depth, the crop and the search alike.
   auto t = Clock::now();
-  const auto lm = find_camera_landmarks(cap, detector, o.landmarks);
+  const Image<uint8_t> occluders = find_occluders(cap, o.occluders);
+  const std::vector<Vec3> points = depth_points(cap, &occluders);
+  reg.occluder_pixels = static_cast<size_t>(std::count(occluders.data.begin(), occluders.data.end(), uint8_t{1}));
+  reg.timing.occluders_s = since(t);
+
+  // 1. Camera landmarks.
+  t = Clock::now();
+  const auto lm = find_camera_landmarks(cap, detector, o.landmarks, &occluders);
   reg.timing.landmarks_s = since(t);
-  const std::vector<Vec3> points = depth_points(cap);  // for the crop and the search alike
 
   // 2. Coarse from the landmarks, then crop, fine, verdict.
   std::string first;  // why the landmark route gave no transform

@@ -18,8 +18,9 @@ struct Capture {
   double depth_mm(int x, int y) const { return depth(x, y) * depth_scale * 1000.0; }
 };
 
-// Every valid depth pixel back-projected into the camera frame (mm), in pixel order.
-std::vector<Vec3> depth_points(const Capture& capture);
+// Every valid depth pixel back-projected into the camera frame (mm), in pixel order; without
+// the pixels `skip` marks (non-zero), when given (e.g. find_occluders).
+std::vector<Vec3> depth_points(const Capture& capture, const Image<uint8_t>* skip = nullptr);
 
 // Number of frames in a capture folder (counted from depth/). Throws InputError.
 int count_frames(const std::string& dir);

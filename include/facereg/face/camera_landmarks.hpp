@@ -6,6 +6,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "facereg/capture/capture.hpp"
 #include "facereg/core/types.hpp"
@@ -14,7 +15,13 @@
 namespace facereg {
 
 struct CameraLandmarkOptions {
-  int max_upsample = 2;  // dlib upsampling of small faces (colour path)
+  // Colour path: dlib runs on the head's part of the frame (from the depth: the pixels within
+  // head_depth_mm of the nearest), upsampled (at most max_upsample times) only while a face of
+  // face_width_mm at the head's depth would be narrower than min_face_px (dlib's window is 80 px).
+  int max_upsample = 2;
+  double head_depth_mm = 250;
+  double face_width_mm = 120;  // dlib's face box is about brow to chin, cheek to cheek
+  double min_face_px = 90;
   // Lifting: the median of the valid depths in a window x window box; dropped when fewer than
   // min_valid are valid, or when under 60 % of them lie within agree_mm of the median (the box
   // straddles a depth edge: eye corner against the nose, silhouette).
@@ -25,7 +32,12 @@ struct CameraLandmarkOptions {
   // 11 x 11 px) by more than this: a landmark on a tube or a spike is not on the face.
   double surface_mm = 4.0;
   bool depth_fallback = true;
-  double fallback_mm_per_px = 0.5;  // as the CT picture
+  double fallback_mm_per_px = 0.5;  // as the CT picture: a face is >= 240 px wide, no upsampling needed
+  int fallback_upsample = 0;
+  // Views of the depth surface (yaw, deg), in order until one shows a face. Turned further, a
+  // head shows too little of its far half for dlib; the surface search takes those (in the
+  // envelope of docs/benchmarks.md no accepted pose ever came from the +-45 deg views tried before).
+  std::vector<double> fallback_views_deg = {0, 25, -25};
 };
 
 struct CameraLandmarks {
@@ -45,13 +57,15 @@ Image<uint8_t> to_gray(const Image<Rgb>& color);
 // per 2 x 2 pixel block whose four depths are valid and within 2 % of each other (no bridges
 // across depth edges), normals toward the camera. Only pixels within `max_depth_range_mm` of
 // the 2nd-percentile depth (the face, not the drapes behind the head).
-Mesh depth_mesh(const Capture& capture, double max_depth_range_mm = 180.0);
+// Pixels marked in `skip` (e.g. find_occluders) are left out.
+Mesh depth_mesh(const Capture& capture, double max_depth_range_mm = 180.0, const Image<uint8_t>* skip = nullptr);
 
 // Lifts pixel `px` with the capture's depth. False when the depth there cannot be trusted.
 bool lift_landmark(const Capture& capture, const Eigen::Vector2d& px, const CameraLandmarkOptions& options, Vec3& out);
 
-// Empty when neither path finds a face.
+// Empty when neither path finds a face. Pixels marked in `skip` (occluders) are no part of the
+// head's box nor of the depth surface.
 std::optional<CameraLandmarks> find_camera_landmarks(const Capture& capture, const FaceDetector& detector,
-                                                     const CameraLandmarkOptions& options = {});
+                                                     const CameraLandmarkOptions& options = {}, const Image<uint8_t>* skip = nullptr);
 
 }  // namespace facereg

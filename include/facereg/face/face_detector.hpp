@@ -21,7 +21,8 @@ class FaceDetector {
   FaceDetector& operator=(const FaceDetector&) = delete;
 
   // The strongest face in `gray`; upsamples (up to `max_upsample` times) while none is found
-  // and the image is small. Empty when no face.
+  // and the image is small. Empty when no face. Thread-safe: as many detections at once as
+  // there are cores (one dlib detector each), more wait.
   std::optional<Landmarks2D> detect(const Image<uint8_t>& gray, int max_upsample = 2) const;
 
  private:

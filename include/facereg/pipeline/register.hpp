@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "facereg/capture/capture.hpp"
+#include "facereg/capture/occluders.hpp"
 #include "facereg/coarse/coarse.hpp"
 #include "facereg/coarse/surface_search.hpp"
 #include "facereg/face/camera_landmarks.hpp"
@@ -50,6 +51,7 @@ Capture fuse_frames(const std::vector<Capture>& frames);
 
 struct RegisterOptions {
   CameraLandmarkOptions landmarks;
+  OccluderOptions occluders;  // what stands off the face is removed before the crop and the search
   CoarseOptions coarse;
   FineOptions fine;  // noise_sigma_mm is set from the noise model per capture
   VerdictThresholds verdict;
@@ -63,7 +65,7 @@ struct RegisterOptions {
 };
 
 struct RegistrationTiming {
-  double landmarks_s = 0, coarse_s = 0, crop_s = 0, fine_s = 0, verdict_s = 0, total_s = 0;
+  double landmarks_s = 0, occluders_s = 0, coarse_s = 0, crop_s = 0, fine_s = 0, verdict_s = 0, total_s = 0;
 };
 
 struct Registration {
@@ -80,6 +82,7 @@ struct Registration {
   Stability stability;
   NoiseModel noise;
   std::vector<Vec3> face_points;  // camera mm, the cropped face points fine registered
+  size_t occluder_pixels = 0;     // depth pixels find_occluders removed
   RegistrationTiming timing;
 };
 

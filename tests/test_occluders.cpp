@@ -1,0 +1,69 @@
+// find_occluders (capture/occluders.hpp) against the simulator's own labels: the tube where it
+// stands off the face is found, the skin is left alone -- the nose included, frontal to profile,
+// where it stands out against the far cheek.
+#include <gtest/gtest.h>
+
+#include "facereg/capture/occluders.hpp"
+#include "facereg/simulate/simulate.hpp"
+#include "reg_fixture.hpp"
+
+namespace facereg {
+namespace {
+
+struct Counts {
+  size_t skin = 0, skin_flagged = 0, tube = 0, tube_flagged = 0;
+};
+
+Counts count(const Simulation& sim, const Image<uint8_t>& mask) {
+  Counts c;
+  const Capture& cap = sim.frames[0];
+  for (int y = 0; y < cap.depth.height; ++y)
+    for (int x = 0; x < cap.depth.width; ++x) {
+      if (!cap.depth(x, y)) continue;
+      const auto label = static_cast<SceneLabel>(sim.scene.label(x, y));
+      if (label == SceneLabel::kSkin) {
+        ++c.skin;
+        c.skin_flagged += mask(x, y);
+      } else if (label == SceneLabel::kTube) {
+        ++c.tube;
+        c.tube_flagged += mask(x, y);
+      }
+    }
+  return c;
+}
+
+TEST(Occluders, FindTheTubeAndSpareTheSkin) {
+  const auto& ct = test::prepared_ct();
+  struct Case {
+    double yaw, pitch, roll, distance, noise;
+    bool tube;
+  };
+  const Case cases[] = {
+      {0, 0, 0, 500, 1, true},    {30, 0, 0, 550, 1, true},  {-30, 10, 0, 450, 2, true},   {0, 15, 0, 650, 1, true},
+      {0, -20, 20, 500, 1, true}, {60, 0, 0, 550, 1, false}, {-60, -20, 0, 500, 1, false}, {0, 0, 0, 400, 2, false},
+  };
+  for (const Case& c : cases) {
+    SimulateOptions so;
+    so.yaw_deg = c.yaw;
+    so.pitch_deg = c.pitch;
+    so.roll_deg = c.roll;
+    so.distance_mm = c.distance;
+    so.noise = c.noise;
+    so.tube = c.tube;
+    so.seed = 21;
+    const Simulation sim = simulate(ct.skin, so);
+    const Image<uint8_t> mask = find_occluders(sim.frames[0]);
+    const Counts n = count(sim, mask);
+    std::printf("yaw %+.0f pitch %+.0f roll %+.0f %.0f mm noise %.0fx%s: skin flagged %zu / %zu, tube flagged %zu / %zu\n", c.yaw, c.pitch,
+                c.roll, c.distance, c.noise, c.tube ? " tube" : "", n.skin_flagged, n.skin, n.tube_flagged, n.tube);
+    // The skin: at most 0.2 % of its pixels (a few at the silhouette where the noise spikes).
+    EXPECT_LE(n.skin_flagged, n.skin / 500) << c.yaw << " " << c.pitch;
+    // The tube: most of it (not where it leaves the mouth: there it is attached to the lips).
+    if (c.tube) {
+      EXPECT_GE(n.tube_flagged, n.tube / 2) << c.yaw << " " << c.pitch;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace facereg
