@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <unordered_map>
 
 #include "facereg/core/parallel.hpp"
 #include "facereg/core/select.hpp"
-#include "facereg/fine/point_index.hpp"
 
 namespace facereg {
 namespace {
@@ -57,6 +59,30 @@ std::vector<size_t> forehead_and_nose(const FineTarget& target, const FaceFrame&
   }
   return out;
 }
+
+// The capture's depth along camera rays, from its points alone: the nearest z per 1.5 mrad
+// bin of (x / z, y / z) (~0.75 mm at 500 mm, about the D415's pixel there).
+class RayDepth {
+ public:
+  explicit RayDepth(const std::vector<Vec3>& pts) {
+    for (const Vec3& p : pts) {
+      auto [it, added] = bins_.emplace(key(p), p.z());
+      if (!added) it->second = std::min(it->second, p.z());
+    }
+  }
+  double nearest_z(const Vec3& p) const {  // NaN when the capture has nothing on this ray
+    const auto it = bins_.find(key(p));
+    return it == bins_.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
+  }
+
+ private:
+  static int64_t key(const Vec3& p) {
+    const auto bx = static_cast<int64_t>(std::floor(p.x() / p.z() / kBin)), by = static_cast<int64_t>(std::floor(p.y() / p.z() / kBin));
+    return bx * 1000003 + by;
+  }
+  static constexpr double kBin = 0.0015;
+  std::unordered_map<int64_t, double> bins_;
+};
 
 }  // namespace
 
@@ -147,22 +173,27 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
       if (hyps[i].score > o.max_runner_up_ratio * hyps[0].score) close.push_back(hyps[i]);
     }
   if (close.size() > 1) {
-    // More evidence: the share of the CT forehead and nose facing the camera under each pose
-    // that has a capture point within 3 sigma (at least 2 mm) of it.
-    std::vector<Vec3f> hf;
-    hf.reserve(head.size());
-    for (const Vec3& p : head) hf.push_back(p.cast<float>());
-    const PointIndex index(std::move(hf));
+    // More evidence: the CT forehead and nose as each pose puts them in front of the camera,
+    // checked along the camera's rays against what the capture measured there. Seen: the
+    // capture is within 3 sigma (>= 2 mm) of it; contradicted: the capture is behind it (the
+    // pose puts skin in what the camera saw as air). Nearer than it: hidden (a tube, tape, the
+    // face's own relief), not counted. The share seen of seen + contradicted is the evidence.
+    const RayDepth rays(head);
     const std::vector<size_t> rigid = forehead_and_nose(target, frame);
-    const float radius = static_cast<float>(std::max(2.0, 3.0 * o.noise_sigma_mm));
+    const double tol = std::max(2.0, 3.0 * o.noise_sigma_mm);
     for (Hypothesis& h : close) {
-      size_t facing = 0, seen = 0;
+      size_t seen = 0, contradicted = 0;
       for (size_t i : rigid) {
         if ((h.pose.linear() * target.normals[i].cast<double>()).z() > -0.3) continue;
-        ++facing;
-        seen += index.nearest((h.pose * target.points[i].cast<double>()).cast<float>(), radius) >= 0;
+        const Vec3 p = h.pose * target.points[i].cast<double>();
+        const double z = rays.nearest_z(p);
+        if (!(z > 0)) continue;
+        if (std::abs(z - p.z()) <= tol)
+          ++seen;
+        else if (z > p.z())
+          ++contradicted;
       }
-      h.evidence = facing ? static_cast<double>(seen) / static_cast<double>(facing) : 0.0;
+      h.evidence = seen + contradicted ? static_cast<double>(seen) / static_cast<double>(seen + contradicted) : 0.0;
     }
     std::stable_sort(close.begin(), close.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.evidence > b.evidence; });
     res.evidence = close[0].evidence;

@@ -7,8 +7,8 @@
 // hundred points, the best on more, the best of those on many. The score is the inlier fraction
 // (residual <= 3 sigma): points no hypothesis explains (a tube, tape, a drape) lower every score
 // alike and pull none. When two poses far apart score about equally, the forehead and the nose
-// -- which no occluder covers -- decide: the pose under which more of them is seen wins, if by a
-// clear margin. It proposes a pose only: the fine stage and the verdict decide whether it is
+// -- which no occluder covers -- decide: the pose whose forehead and nose the capture's rays
+// confirm rather than contradict wins, if by a clear margin. It proposes a pose only: the fine stage and the verdict decide whether it is
 // the truth, exactly as for a landmark pose.
 #pragma once
 
@@ -54,8 +54,9 @@ struct SurfaceSearchResult {
   double yaw_deg = 0, pitch_deg = 0, roll_deg = 0;  // where the winner started (not where it ended)
   double score = 0;                                 // inlier fraction of the polished fit
   double runner_up_score = 0;                       // of the best polished hypothesis more than 20 deg away from the winner
-  // Set when the runner-up was close: the fraction of the CT forehead and nose facing the camera
-  // that the capture covers, under the winner and under the best of the close rivals.
+  // Set when the runner-up was close: of the CT forehead and nose facing the camera, the share
+  // the capture confirms along the camera rays (seen / (seen + contradicted by a measurement
+  // behind it)), under the winner and under the best of the close rivals.
   double evidence = 0, runner_up_evidence = 0;
   int hypotheses = 0;
 };
