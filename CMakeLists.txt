@@ -25,6 +25,29 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
 
+# Debian's ROS 1 bag library (RealSense .bag recordings). Its CMake config drags in ament and
+# pluginlib's Python templates and its .pc file needs a pluginlib.pc Debian does not ship, so it
+# is found here by its headers and libraries (bag.h includes pluginlib, class_loader, ament_index,
+# rcpputils and rcutils headers, each in its own include folder).
+set(FACEREG_ROSBAG_INCLUDE_DIRS)
+foreach(header rosbag/bag.h sensor_msgs/Image.h pluginlib/class_loader.hpp class_loader/class_loader.hpp
+               ament_index_cpp/get_resource.hpp rcpputils/shared_library.hpp rcutils/logging_macros.h)
+  string(MAKE_C_IDENTIFIER ${header} header_id)
+  get_filename_component(header_folder ${header} DIRECTORY)
+  find_path(FACEREG_ROSBAG_${header_id}_DIR ${header} PATH_SUFFIXES ${header_folder} REQUIRED)
+  list(APPEND FACEREG_ROSBAG_INCLUDE_DIRS ${FACEREG_ROSBAG_${header_id}_DIR})
+endforeach()
+list(REMOVE_DUPLICATES FACEREG_ROSBAG_INCLUDE_DIRS)
+set(FACEREG_ROSBAG_LIBRARIES)
+foreach(lib rosbag_storage roscpp_serialization rostime cpp_common console_bridge class_loader ament_index_cpp rcpputils rcutils)
+  find_library(FACEREG_ROSBAG_${lib}_LIBRARY ${lib} REQUIRED)
+  list(APPEND FACEREG_ROSBAG_LIBRARIES ${FACEREG_ROSBAG_${lib}_LIBRARY})
+endforeach()
+find_package(Boost REQUIRED COMPONENTS filesystem)
+add_library(facereg_rosbag INTERFACE)
+target_include_directories(facereg_rosbag SYSTEM INTERFACE ${FACEREG_ROSBAG_INCLUDE_DIRS})
+target_link_libraries(facereg_rosbag INTERFACE ${FACEREG_ROSBAG_LIBRARIES} Boost::filesystem)
+
 # Warnings are ours only: third-party headers come in as SYSTEM.
 set(FACEREG_WARNINGS -Wall -Wextra)
 
@@ -36,7 +59,7 @@ add_library(facereg STATIC ${FACEREG_SOURCES})
 target_include_directories(facereg PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_include_directories(facereg SYSTEM PUBLIC ${NANOFLANN_INCLUDE_DIR})
 target_compile_options(facereg PRIVATE ${FACEREG_WARNINGS})
-target_link_libraries(facereg PUBLIC Eigen3::Eigen Threads::Threads PRIVATE ${ITK_LIBRARIES} ${VTK_LIBRARIES} dlib::dlib nlohmann_json::nlohmann_json)
+target_link_libraries(facereg PUBLIC Eigen3::Eigen Threads::Threads PRIVATE ${ITK_LIBRARIES} ${VTK_LIBRARIES} dlib::dlib nlohmann_json::nlohmann_json facereg_rosbag)
 vtk_module_autoinit(TARGETS facereg MODULES ${VTK_LIBRARIES})
 
 # --- PCL baselines of the published method and keypoint pipelines (issue 5) ---

@@ -15,6 +15,9 @@ PACKAGES=(
   libcli11-dev nlohmann-json3-dev
   libgtest-dev libbenchmark-dev
   libpng-dev libjpeg-dev
+  librosbag-storage-dev libsensor-msgs-dev   # ROS 1 bag reader/writer: RealSense .bag recordings
+  libroslz4-dev liblz4-dev libbz2-dev        # the bag's LZ4 / bz2 chunks
+  python3-rosbag                             # independent reading of the bag in tests
 )
 
 missing=()

@@ -3,9 +3,12 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "facereg/capture/capture.hpp"
+#include "facereg/evaluate/evaluate.hpp"
+#include "facereg/simulate/bag_sim.hpp"
 #include "facereg/simulate/simulate.hpp"
 #include "reg_fixture.hpp"
 #include "test_support.hpp"
@@ -150,6 +153,66 @@ TEST(RegisterCli, BadCaptureExits2WithOneLineNamingTheFile) {
     EXPECT_EQ(lines(r.err), 1) << c.name << ": " << r.err;
     EXPECT_NE(r.err.find(c.names), std::string::npos) << c.name << ": " << r.err;
   }
+}
+
+// --- RealSense .bag captures (docs/bag.md) ---
+
+Rigid registered(const std::string& registration_json) {
+  const auto j = read_json(registration_json);
+  Rigid t = Rigid::Identity();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) t.matrix()(r, c) = j["ct_to_camera"][r][c].get<double>();
+  return t;
+}
+
+TEST(RegisterCli, RealBagWithoutAFaceIsRefused) {
+  const std::string out = test::scratch_dir("register_cli_real_bag");
+  const std::string bag = test::source_dir() + "/../shared/data/realsense/single_depth_color_640x480.bag";
+  for (const char* frames : {"", " --frames 2"}) {
+    const auto r = test::run_cli("register --ct-model " + ct_model_dir() + " --capture " + bag + " --out " + out + frames);
+    EXPECT_EQ(r.exit_code, 3) << r.err;
+    EXPECT_EQ(lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("no face"), std::string::npos) << r.err;
+    const auto j = read_json(out + "/registration.json");
+    EXPECT_EQ(j["status"], "failed");
+    EXPECT_FALSE(j.contains("ct_to_camera"));
+    EXPECT_EQ(j["capture"]["kind"], "bag");
+    EXPECT_FALSE(fs::exists(out + "/registered.ply"));
+  }
+}
+
+// The simulator's bag (unaligned depth from the depth imager) registered directly and through
+// its converted folder, against the truth of the colour camera; and the same pose simulated
+// straight into a folder (depth rendered in the colour camera) for comparison.
+TEST(RegisterCli, SimulatedBagRegistersLikeItsFolder) {
+  SimulateOptions so;
+  so.yaw_deg = 12;
+  so.seed = 31;
+  BagSimOptions bo;  // depth 640x360 (fx 502, the D415's field), colour 640x480 (fx 616): a lean test
+  bo.depth_width = 640;
+  bo.depth_height = 360;
+  const std::string dir = test::scratch_dir("register_cli_sim_bag");
+  const Simulation sim = write_simulated_bag(dir + "/sim.bag", test::prepared_ct().skin, so, bo);
+  const Rigid truth = sim.scene.pose.ct_to_camera;
+  auto r = test::run_cli("convert --bag " + dir + "/sim.bag --out " + dir + "/folder");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string direct = write_sim("register_cli_sim_bag_direct", test::prepared_ct().skin, so);
+  std::map<std::string, Rigid> result;
+  for (const std::string& capture : {dir + "/sim.bag", dir + "/folder", direct}) {
+    const std::string out = test::scratch_dir("register_cli_sim_bag_out_" + std::to_string(result.size()));
+    r = test::run_cli("register --ct-model " + ct_model_dir() + " --capture " + capture + " --out " + out);
+    ASSERT_EQ(r.exit_code, 0) << capture << ": " << r.err;
+    result[capture] = registered(out + "/registration.json");
+  }
+  const auto& targets = test::prepared_ct().tre_targets;
+  const double bag_vs_folder = compute_tre(targets, result[dir + "/sim.bag"], result[dir + "/folder"]).mean_mm;
+  const double bag_tre = compute_tre(targets, result[dir + "/sim.bag"], truth).mean_mm;
+  const double direct_tre = compute_tre(targets, result[direct], truth).mean_mm;
+  const double bag_vs_direct = compute_tre(targets, result[dir + "/sim.bag"], result[direct]).mean_mm;
+  EXPECT_LT(bag_vs_folder, 0.1);
+  EXPECT_LT(bag_tre, 2.0);
+  std::printf("bag vs its folder %.4f mm, bag TRE %.3f mm, folder-simulated TRE %.3f mm, bag vs folder-simulated %.3f mm\n", bag_vs_folder,
+              bag_tre, direct_tre, bag_vs_direct);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "facereg/core/error.hpp"
 #include "facereg/face/ct_face.hpp"
+#include "facereg/pipeline/load_capture.hpp"
 #include "facereg/pipeline/register.hpp"
 #include "facereg/skin/mesh_io.hpp"
 #include "facereg/skin/skin.hpp"
@@ -36,7 +37,7 @@ nlohmann::json rigid_json(const Rigid& t) {
   return rows;
 }
 
-nlohmann::json registration_json(const Registration& r, const CtModel& model, const RegisterArgs& a, const Capture& cap, int frames) {
+nlohmann::json registration_json(const Registration& r, const CtModel& model, const RegisterArgs& a, const LoadedCapture& loaded) {
   nlohmann::json j;
   j["status"] = r.ok ? "ok" : "failed";
   if (!r.ok) {
@@ -87,7 +88,11 @@ nlohmann::json registration_json(const Registration& r, const CtModel& model, co
                            {"score", r.search.score},
                            {"runner_up_score", r.search.runner_up_score},
                            {"hypotheses", r.search.hypotheses}};
-  j["capture"] = {{"dir", a.capture}, {"frame", a.frame}, {"frames_fused", frames}, {"depth_scale", cap.depth_scale}};
+  j["capture"] = {{"path", a.capture},
+                  {"kind", loaded.kind},
+                  {"frame", loaded.first_frame},
+                  {"frames_fused", loaded.frames_fused},
+                  {"depth_scale", loaded.capture.depth_scale}};
   j["ct"] = a.ct_model.empty() ? a.ct : a.ct_model;
   return j;
 }
@@ -99,14 +104,10 @@ int run_register(const RegisterArgs& a) {
   auto detector_future = std::async(std::launch::async, [] { return std::make_unique<FaceDetector>(); });
 
   auto t = Clock::now();
-  std::vector<Capture> frames;
-  const int n = a.frames > 0 ? a.frames : 1;
-  const int first = a.frames > 0 ? 0 : a.frame;
-  if (a.frames > 0 && count_frames(a.capture) < a.frames)
-    throw InputError(a.capture + ": --frames " + std::to_string(a.frames) + " but the capture holds " +
-                     std::to_string(count_frames(a.capture)));
-  for (int f = first; f < first + n; ++f) frames.push_back(read_capture(a.capture, f));
-  const Capture cap = fuse_frames(frames);
+  // --frames N fuses the first N frames; --frame N reads that one (folder or .bag alike).
+  const LoadedCapture loaded = load_capture(a.capture, a.frames > 0 ? 0 : a.frame, a.frames);
+  const Capture& cap = loaded.capture;
+  const int n = loaded.frames_fused;
   const double capture_s = since(t);
 
   t = Clock::now();
@@ -136,7 +137,7 @@ int run_register(const RegisterArgs& a) {
   const Registration r = register_capture(model, cap, *detector, ro);
 
   fs::create_directories(a.out);
-  nlohmann::json j = registration_json(r, model, a, cap, n);
+  nlohmann::json j = registration_json(r, model, a, loaded);
   j["timing_s"] = {{"read_capture", capture_s},
                    {"ct_model", ct_s},
                    {"ct_read", ct_read_s},
@@ -179,7 +180,8 @@ void add_register(CLI::App& app, Runner& run) {
   auto* ct = cmd->add_option("--ct", args->ct, "CT: DICOM folder or .nii/.nii.gz/.nrrd/.nhdr/.mha/.mhd");
   auto* model = cmd->add_option("--ct-model", args->ct_model, "Output folder of facereg ct-face (skin.ply, ct_face.json) instead of --ct");
   ct->excludes(model);
-  cmd->add_option("--capture", args->capture, "Capture folder (camera_intrinsic.json, color/, depth/)")->required();
+  cmd->add_option("--capture", args->capture, "Capture folder (camera_intrinsic.json, color/, depth/) or RealSense .bag recording")
+      ->required();
   cmd->add_option("--out", args->out, "Output folder")->required();
   auto* frame = cmd->add_option("--frame", args->frame, "Frame to register (0-based)")->check(CLI::NonNegativeNumber);
   auto* frames = cmd->add_option("--frames", args->frames, "Fuse the first N frames (per-pixel median depth)")->check(CLI::PositiveNumber);

@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "facereg/capture/capture.hpp"
 #include "facereg/core/error.hpp"
+#include "facereg/simulate/bag_sim.hpp"
 #include "facereg/simulate/simulate.hpp"
 #include "facereg/skin/skin.hpp"
 #include "facereg/volume/read_volume.hpp"
@@ -19,6 +20,8 @@ struct SimulateArgs {
   std::string out;
   bool flat_target = false;
   SimulateOptions options;
+  std::string bag;  // simulate --bag: a RealSense recording instead of the folder (bag_sim.hpp)
+  BagSimOptions bag_options;
 };
 
 nlohmann::json rigid_json(const Rigid& t) {
@@ -48,8 +51,11 @@ int run_simulate(const SimulateArgs& a) {
     skin_json = {{"iso_hu", sinfo.iso_hu}, {"vertices", sinfo.vertices}, {"triangles", sinfo.triangles}};
   }
   progress("simulate", "rendering " + std::to_string(a.options.frames) + " frame(s)");
-  const Simulation sim = simulate(skin, a.options);
-  for (int f = 0; f < static_cast<int>(sim.frames.size()); ++f) write_capture(a.out, sim.frames[f], f);
+  const Simulation sim = a.bag.empty() ? simulate(skin, a.options) : write_simulated_bag(a.bag, skin, a.options, a.bag_options);
+  if (a.bag.empty())
+    for (int f = 0; f < static_cast<int>(sim.frames.size()); ++f) write_capture(a.out, sim.frames[f], f);
+  else
+    std::filesystem::create_directories(a.out);  // for ground_truth.json: the frames are in the bag
 
   const SimulateOptions& o = a.options;
   const PinholeCamera& cam = sim.scene.camera;
@@ -91,6 +97,18 @@ int run_simulate(const SimulateArgs& a) {
   j["background_z_mm"] = sim.scene.background_z_mm;
   j["depth_rms_at_distance_mm"] = d415_depth_rms_mm(o.distance_mm, o);
   if (!skin_json.is_null()) j["skin"] = skin_json;
+  if (!a.bag.empty()) {  // the truth is the colour camera's; the depth imager sits at depth_to_color^-1
+    const Mat4 d2c = a.bag_options.depth_to_color.matrix();
+    j["bag"] = {{"path", a.bag},
+                {"depth_width", a.bag_options.depth_width},
+                {"depth_height", a.bag_options.depth_height},
+                {"depth_fx", simulated_depth_camera(a.options, a.bag_options).fx},
+                {"depth_to_color_mm",
+                 {{d2c(0, 0), d2c(0, 1), d2c(0, 2), d2c(0, 3)},
+                  {d2c(1, 0), d2c(1, 1), d2c(1, 2), d2c(1, 3)},
+                  {d2c(2, 0), d2c(2, 1), d2c(2, 2), d2c(2, 3)},
+                  {0.0, 0.0, 0.0, 1.0}}}};
+  }
   const std::string gt = (std::filesystem::path(a.out) / "ground_truth.json").string();
   std::ofstream out(gt);
   out << j.dump(2) << "\n";
@@ -128,6 +146,15 @@ void add_simulate(CLI::App& app, Runner& run) {
       ->capture_default_str();
   cmd->add_option("--skin-wavelength", o.skin_deform_wavelength_mm, "Wavelength of that displacement, mm")->capture_default_str();
   cmd->add_flag("--flat-target", args->flat_target, "Image a 600 mm flat target instead of a CT (noise measurements)");
+  cmd->add_option("--bag", args->bag, "Write a RealSense .bag (unaligned depth, LZ4) instead of the folder; --out gets ground_truth.json")
+      ->each([args, cmd](const std::string&) {
+        // The bag's colour defaults to the D415's 1280x720 mode unless --width/--height say otherwise.
+        if (!cmd->count("--width")) args->options.width = 1280;
+        if (!cmd->count("--height")) args->options.height = 720;
+      });
+  cmd->add_option("--depth-width", args->bag_options.depth_width, "Bag: depth imager width, px")->capture_default_str();
+  cmd->add_option("--depth-height", args->bag_options.depth_height, "Bag: depth imager height, px")->capture_default_str();
+  cmd->add_option("--depth-fx", args->bag_options.depth_fx, "Bag: depth focal length, px (default: the D415's, 1004.7 px at 1280x720)");
   cmd->callback([&run, args] { run = [args] { return guarded("simulate", [args] { return run_simulate(*args); }); }; });
 }
 

@@ -133,6 +133,10 @@ SimulatedScene render_scene(const Mesh& skin, const SimulateOptions& o) {
   if (o.fx > 0) s.camera.fx = o.fx;
   if (o.fy > 0) s.camera.fy = o.fy;
   s.pose = simulated_pose(skin, o);
+  if (o.render_other_view) {  // the depth imager of simulate --bag: same head pose, its own camera
+    s.camera = o.view_camera;
+    s.pose.ct_to_camera = o.color_to_view * s.pose.ct_to_camera;
+  }
   const PinholeCamera& cam = s.camera;
 
   // The face must be in view: the nose tip (most anterior skin point) well inside the image.

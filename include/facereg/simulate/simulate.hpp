@@ -55,6 +55,12 @@ struct SimulateOptions {
   double halo_px = 2.0;               // invalid band around depth discontinuities (colour px)
   double background_gap_mm = 30.0;    // drape plane this far behind the farthest skin point
   double color_noise_dn = 2.0;        // colour sensor noise, 8-bit DN RMS
+
+  // Render from another camera than the colour one (simulate --bag: the depth imager), placed
+  // by colour -> view; the pose and so the truth stay the colour camera's (bag_sim.hpp).
+  bool render_other_view = false;
+  PinholeCamera view_camera;
+  Rigid color_to_view = Rigid::Identity();
 };
 
 // The D415 colour camera (OV2740: HFOV 69.4 deg at 1920x1080, square pixels) at width x height:

@@ -1,0 +1,62 @@
+// simulate --bag: the same pose seen by the colour camera and by the depth imager (docs/bag.md).
+#include "facereg/simulate/bag_sim.hpp"
+
+#include <cmath>
+
+#include "facereg/core/error.hpp"
+
+namespace facereg {
+
+Rigid BagSimOptions::default_depth_to_color() {
+  Rigid t = Rigid::Identity();
+  // 0.3 deg about a skew axis: every rotation component is exercised, none is large.
+  t.linear() = Eigen::AngleAxisd(0.3 * M_PI / 180.0, Vec3(0.4, 1.0, 0.3).normalized()).toRotationMatrix();
+  t.translation() = Vec3(14.8, 0.12, -0.25);
+  return t;
+}
+
+PinholeCamera simulated_depth_camera(const SimulateOptions& options, const BagSimOptions& b) {
+  PinholeCamera cam;
+  cam.width = b.depth_width;
+  cam.height = b.depth_height;
+  cam.fx = cam.fy = b.depth_fx > 0 ? b.depth_fx : options.depth_focal_px * b.depth_width / 1280.0;
+  cam.cx = 0.5 * (b.depth_width - 1);
+  cam.cy = 0.5 * (b.depth_height - 1);
+  return cam;
+}
+
+BagSimulation simulate_bag(const Mesh& skin, const SimulateOptions& options, const BagSimOptions& b) {
+  if (b.depth_width < 16 || b.depth_height < 16 || b.depth_width > 4096 || b.depth_height > 4096 || !(b.depth_fx >= 0))
+    throw InputError("simulate: the depth camera needs 16..4096 px and fx >= 0");
+  BagSimulation out;
+  out.color = simulate(skin, options);
+
+  SimulateOptions depth_view = options;
+  depth_view.render_other_view = true;
+  const PinholeCamera cam = depth_view.view_camera = simulated_depth_camera(options, b);
+  depth_view.color_to_view = b.depth_to_color.inverse();
+  const Simulation depth = simulate(skin, depth_view);
+
+  BagRecording& rec = out.recording;
+  rec.depth_camera.pinhole = cam;
+  rec.color_camera.pinhole = out.color.scene.camera;
+  // The lens models a D415 reports, with the zero coefficients of its rectified streams.
+  rec.depth_camera.distortion.model = LensDistortion::Model::kBrownConrady;
+  rec.color_camera.distortion.model = LensDistortion::Model::kInverseBrownConrady;
+  rec.depth_to_color = b.depth_to_color;
+  rec.depth_units = options.depth_scale;
+  for (size_t f = 0; f < out.color.frames.size(); ++f) {
+    rec.depth.push_back(depth.frames[f].depth);
+    rec.color.push_back(out.color.frames[f].color);
+    rec.times_s.push_back(0.1 + static_cast<double>(f) / 30.0);  // 30 fps
+  }
+  return out;
+}
+
+Simulation write_simulated_bag(const std::string& path, const Mesh& skin, const SimulateOptions& options, const BagSimOptions& bag) {
+  BagSimulation sim = simulate_bag(skin, options, bag);
+  write_bag(path, sim.recording);
+  return std::move(sim.color);
+}
+
+}  // namespace facereg
