@@ -15,15 +15,27 @@ option(FACEREG_BUILD_BENCH "Build the benchmarks" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(ITK 5.2 REQUIRED COMPONENTS
-  ITKCommon ITKIOImageBase ITKIOGDCM ITKGDCM ITKIONRRD ITKIONIFTI ITKIOMeta ITKImageIntensity)
+  ITKCommon ITKIOImageBase ITKIOGDCM ITKGDCM ITKIONRRD ITKIONIFTI ITKIOMeta ITKImageIntensity
+  ITKTransform ITKIOTransformBase ITKIOTransformInsightLegacy)
 include(${ITK_USE_FILE})
 find_package(VTK 9.1 REQUIRED COMPONENTS
   CommonCore CommonDataModel CommonExecutionModel FiltersCore FiltersGeneral
-  FiltersModeling ImagingCore IOPLY)
+  FiltersModeling ImagingCore IOPLY IOLegacy)
 find_package(dlib REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
+# Debian's OpenIGTLink 1.11 ships a config file (/usr/lib/openigtlink/OpenIGTLinkConfig.cmake) with
+# variables only and no version file; its UseOpenIGTLink.cmake would change the flags of every
+# target (-fno-tree-vectorize), so an imported target carries just its headers and library.
+find_package(OpenIGTLink REQUIRED NO_MODULE)
+if(OpenIGTLink_VERSION_MAJOR LESS 1 OR (OpenIGTLink_VERSION_MAJOR EQUAL 1 AND OpenIGTLink_VERSION_MINOR LESS 11))
+  message(FATAL_ERROR "OpenIGTLink >= 1.11 needed, found ${OpenIGTLink_VERSION_MAJOR}.${OpenIGTLink_VERSION_MINOR}")
+endif()
+find_library(OPENIGTLINK_LIBRARY NAMES ${OpenIGTLink_LIBRARIES} HINTS ${OpenIGTLink_LIBRARY_DIRS} REQUIRED)
+add_library(OpenIGTLink::OpenIGTLink UNKNOWN IMPORTED)
+set_target_properties(OpenIGTLink::OpenIGTLink PROPERTIES
+  IMPORTED_LOCATION ${OPENIGTLINK_LIBRARY} INTERFACE_INCLUDE_DIRECTORIES "${OpenIGTLink_INCLUDE_DIRS}")
 
 # Warnings are ours only: third-party headers come in as SYSTEM.
 set(FACEREG_WARNINGS -Wall -Wextra)
@@ -36,7 +48,7 @@ add_library(facereg STATIC ${FACEREG_SOURCES})
 target_include_directories(facereg PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_include_directories(facereg SYSTEM PUBLIC ${NANOFLANN_INCLUDE_DIR})
 target_compile_options(facereg PRIVATE ${FACEREG_WARNINGS})
-target_link_libraries(facereg PUBLIC Eigen3::Eigen Threads::Threads PRIVATE ${ITK_LIBRARIES} ${VTK_LIBRARIES} dlib::dlib nlohmann_json::nlohmann_json)
+target_link_libraries(facereg PUBLIC Eigen3::Eigen Threads::Threads PRIVATE ${ITK_LIBRARIES} ${VTK_LIBRARIES} dlib::dlib nlohmann_json::nlohmann_json OpenIGTLink::OpenIGTLink)
 vtk_module_autoinit(TARGETS facereg MODULES ${VTK_LIBRARIES})
 
 # --- PCL baselines of the published method and keypoint pipelines (issue 5) ---

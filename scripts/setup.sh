@@ -15,6 +15,7 @@ PACKAGES=(
   libcli11-dev nlohmann-json3-dev
   libgtest-dev libbenchmark-dev
   libpng-dev libjpeg-dev
+  libopenigtlink-dev openigtlink-examples  # OpenIGTLink 1.11; the examples' receiver is a test peer
 )
 
 missing=()

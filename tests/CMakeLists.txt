@@ -6,9 +6,17 @@ target_link_libraries(facereg_tests PRIVATE facereg GTest::gtest GTest::gtest_ma
 if(FACEREG_HAVE_BASELINES)
   target_link_libraries(facereg_tests PRIVATE facereg_baselines)
 endif()
-# Tests find the sample data and the CLI through these.
+# The OpenIGTLink library's own example receiver (Debian openigtlink-examples), built as it is
+# shipped: the peer `register --igtl` sends to in the tests, a receiver not written by us.
+find_file(FACEREG_IGTL_RECEIVE_SERVER_SOURCE ReceiveServer.cxx
+  PATHS /usr/share/doc/openigtlink-examples/examples/Receiver NO_DEFAULT_PATH REQUIRED)
+add_executable(igtl_receive_server ${FACEREG_IGTL_RECEIVE_SERVER_SOURCE})
+target_compile_options(igtl_receive_server PRIVATE -w)  # not our code
+target_link_libraries(igtl_receive_server PRIVATE OpenIGTLink::OpenIGTLink)
+# Tests find the sample data, the CLI and the receiver through these.
 target_compile_definitions(facereg_tests PRIVATE
-  FACEREG_SOURCE_DIR="${CMAKE_SOURCE_DIR}" FACEREG_CLI="$<TARGET_FILE:facereg_cli>")
-add_dependencies(facereg_tests facereg_cli)
+  FACEREG_SOURCE_DIR="${CMAKE_SOURCE_DIR}" FACEREG_CLI="$<TARGET_FILE:facereg_cli>"
+  FACEREG_IGTL_RECEIVER="$<TARGET_FILE:igtl_receive_server>")
+add_dependencies(facereg_tests facereg_cli igtl_receive_server)
 include(GoogleTest)
 gtest_discover_tests(facereg_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)

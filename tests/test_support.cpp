@@ -18,14 +18,12 @@ std::string scratch_dir(const std::string& name) {
   return dir.string();
 }
 
-namespace {
 std::string slurp(const std::string& path) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
 }
-}  // namespace
 
 RunResult run_cli(const std::string& args) {
   // ctest runs tests as parallel processes: the process id keeps their output folders apart.

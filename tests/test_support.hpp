@@ -12,6 +12,9 @@ inline std::string cli() { return FACEREG_CLI; }
 inline std::string sample_nrrd() { return source_dir() + "/data/sample/ct.nrrd"; }
 inline std::string sample_dicom() { return source_dir() + "/data/sample/ct_dicom"; }
 
+// A file's whole content ("" when unreadable).
+std::string slurp(const std::string& path);
+
 // A fresh empty folder under build/test_out/<name>.
 std::string scratch_dir(const std::string& name);
 

@@ -1,4 +1,5 @@
-// facereg register: one capture against the CT -> registration.json (+ registered.ply when ok).
+// facereg register: one capture against the CT -> registration.json (+ registered.ply and the
+// Slicer files when ok, navigation_outputs.cpp; --igtl sends the result).
 // Exit 0 ok, 3 refused (status "failed", no transform), 2 unusable input.
 #include <chrono>
 #include <filesystem>
@@ -13,6 +14,7 @@
 #include "facereg/skin/mesh_io.hpp"
 #include "facereg/skin/skin.hpp"
 #include "facereg/volume/read_volume.hpp"
+#include "navigation_outputs.hpp"
 
 namespace facereg::cli {
 
@@ -25,6 +27,7 @@ struct RegisterArgs {
   std::string ct, ct_model, capture, out;
   int frame = 0;
   int frames = 0;  // 0: --frame only
+  NavigationArgs nav;
 };
 
 nlohmann::json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
@@ -95,6 +98,7 @@ nlohmann::json registration_json(const Registration& r, const CtModel& model, co
 int run_register(const RegisterArgs& a) {
   const auto t0 = Clock::now();
   namespace fs = std::filesystem;
+  clear_navigation_outputs(a.out);
   // The 95 MB landmark model loads while the CT and the capture are read.
   auto detector_future = std::async(std::launch::async, [] { return std::make_unique<FaceDetector>(); });
 
@@ -156,18 +160,22 @@ int run_register(const RegisterArgs& a) {
   if (!out) throw InputError(json_path + ": cannot write");
   if (!r.ok) {
     fs::remove(fs::path(a.out) / "registered.ply");  // no stale result beside a refusal
+    send_to_navigation(a.nav, r, json_path + " written (status failed)");
     throw Refusal(r.reason + " (" + json_path + ")");
   }
   Mesh cloud;
   const Rigid cam_to_ct = r.ct_to_camera.inverse();
   for (const auto& p : r.face_points) cloud.vertices.push_back((cam_to_ct * p).cast<float>());
   write_ply(cloud, (fs::path(a.out) / "registered.ply").string());
+  write_navigation_outputs(r, a.out);
   // The jackknife spread is the capture's own estimate of how far points inside the head may be off.
   std::printf(
       "status ok (%s): rmse %.3f mm (expected noise %.3f mm), inliers %.1f %%, overlap %.1f %%, %d iterations, "
       "TRE spread %.2f mm (jackknife SE inside the head), %.3f s\n",
       r.camera_landmarks.path.c_str(), r.evidence.inlier_rmse_mm, r.evidence.expected_sigma_mm, 100 * r.evidence.inlier_fraction,
       100 * r.evidence.overlap, r.fine.iterations, r.evidence.tre_spread_mm, since(t0));
+  std::fflush(stdout);  // the summary stays on stdout even when the send below fails
+  send_to_navigation(a.nav, r, "results written to " + a.out);
   return 0;
 }
 
@@ -184,6 +192,7 @@ void add_register(CLI::App& app, Runner& run) {
   auto* frame = cmd->add_option("--frame", args->frame, "Frame to register (0-based)")->check(CLI::NonNegativeNumber);
   auto* frames = cmd->add_option("--frames", args->frames, "Fuse the first N frames (per-pixel median depth)")->check(CLI::PositiveNumber);
   frame->excludes(frames);
+  add_navigation_options(*cmd, args->nav);
   cmd->callback([&run, args] {
     run = [args] {
       return guarded("register", [args] {
