@@ -18,6 +18,7 @@ PACKAGES=(
   librosbag-storage-dev libsensor-msgs-dev   # ROS 1 bag reader/writer: RealSense .bag recordings
   libroslz4-dev liblz4-dev libbz2-dev        # the bag's LZ4 / bz2 chunks
   python3-rosbag                             # independent reading of the bag in tests
+  libopenigtlink-dev openigtlink-examples  # OpenIGTLink 1.11; the examples' receiver is a test peer
 )
 
 missing=()
