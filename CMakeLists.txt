@@ -21,6 +21,7 @@ find_package(VTK 9.1 REQUIRED COMPONENTS
   CommonCore CommonDataModel CommonExecutionModel FiltersCore FiltersGeneral
   FiltersModeling ImagingCore IOPLY)
 find_package(dlib REQUIRED)
+find_package(PNG REQUIRED)  # the report writes its pictures to memory (libpng simplified API)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
@@ -36,7 +37,7 @@ add_library(facereg STATIC ${FACEREG_SOURCES})
 target_include_directories(facereg PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_include_directories(facereg SYSTEM PUBLIC ${NANOFLANN_INCLUDE_DIR})
 target_compile_options(facereg PRIVATE ${FACEREG_WARNINGS})
-target_link_libraries(facereg PUBLIC Eigen3::Eigen Threads::Threads PRIVATE ${ITK_LIBRARIES} ${VTK_LIBRARIES} dlib::dlib nlohmann_json::nlohmann_json)
+target_link_libraries(facereg PUBLIC Eigen3::Eigen Threads::Threads PRIVATE ${ITK_LIBRARIES} ${VTK_LIBRARIES} dlib::dlib PNG::PNG nlohmann_json::nlohmann_json)
 vtk_module_autoinit(TARGETS facereg MODULES ${VTK_LIBRARIES})
 
 # --- PCL baselines of the published method and keypoint pipelines (issue 5) ---

@@ -15,6 +15,7 @@ PACKAGES=(
   libcli11-dev nlohmann-json3-dev
   libgtest-dev libbenchmark-dev
   libpng-dev libjpeg-dev
+  chromium                             # headless: the report test opens report.html
 )
 
 missing=()

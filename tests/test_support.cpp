@@ -27,11 +27,13 @@ std::string slurp(const std::string& path) {
 }
 }  // namespace
 
-RunResult run_cli(const std::string& args) {
+RunResult run_cli(const std::string& args) { return run_command(cli() + " " + args); }
+
+RunResult run_command(const std::string& command) {
   // ctest runs tests as parallel processes: the process id keeps their output folders apart.
   static int calls = 0;
   const std::string dir = scratch_dir("cli_run_" + std::to_string(getpid()) + "_" + std::to_string(calls++));
-  const std::string cmd = cli() + " " + args + " >" + dir + "/out 2>" + dir + "/err";
+  const std::string cmd = command + " >" + dir + "/out 2>" + dir + "/err";
   const int status = std::system(cmd.c_str());
   RunResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

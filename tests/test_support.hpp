@@ -22,5 +22,7 @@ struct RunResult {
 };
 // Runs `args` (a shell-quoted argument string) with the facereg CLI.
 RunResult run_cli(const std::string& args);
+// Runs a shell command line, capturing its stdout and stderr.
+RunResult run_command(const std::string& command);
 
 }  // namespace facereg::test

@@ -5,11 +5,13 @@
 #include <fstream>
 #include <future>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "commands.hpp"
 #include "facereg/core/error.hpp"
 #include "facereg/face/ct_face.hpp"
 #include "facereg/pipeline/register.hpp"
+#include "facereg/report/report.hpp"
 #include "facereg/skin/mesh_io.hpp"
 #include "facereg/skin/skin.hpp"
 #include "facereg/volume/read_volume.hpp"
@@ -25,6 +27,7 @@ struct RegisterArgs {
   std::string ct, ct_model, capture, out;
   int frame = 0;
   int frames = 0;  // 0: --frame only
+  bool no_report = false;
 };
 
 nlohmann::json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
@@ -112,13 +115,15 @@ int run_register(const RegisterArgs& a) {
   t = Clock::now();
   CtModel model;
   std::unique_ptr<FaceDetector> detector;
+  std::optional<Volume> ct_volume;  // for the report's slices
   double ct_read_s = 0, skin_s = 0, ct_face_s = 0;
   if (!a.ct_model.empty()) {
     model = load_ct_model(a.ct_model);
+    if (!a.no_report) ct_volume = model_ct_volume(a.ct_model);
     detector = detector_future.get();
   } else {
     progress("register", "preparing the CT " + a.ct);
-    const Volume ct = read_volume(a.ct);
+    const Volume& ct = ct_volume.emplace(read_volume(a.ct));
     ct_read_s = since(t);
     auto ts = Clock::now();
     Mesh skin = extract_skin(ct);
@@ -137,6 +142,7 @@ int run_register(const RegisterArgs& a) {
 
   fs::create_directories(a.out);
   nlohmann::json j = registration_json(r, model, a, cap, n);
+  add_report_fields(j, r, model, ro.verdict);
   j["timing_s"] = {{"read_capture", capture_s},
                    {"ct_model", ct_s},
                    {"ct_read", ct_read_s},
@@ -154,6 +160,11 @@ int run_register(const RegisterArgs& a) {
   std::ofstream out(json_path);
   out << j.dump(2) << "\n";
   if (!out) throw InputError(json_path + ": cannot write");
+  const fs::path report_path = fs::path(a.out) / "report.html";
+  if (a.no_report)
+    fs::remove(report_path);  // no stale page beside this result
+  else
+    write_report(report_path.string(), j, {&model.skin, model.landmarks, ct_volume ? &*ct_volume : nullptr, &cap});
   if (!r.ok) {
     fs::remove(fs::path(a.out) / "registered.ply");  // no stale result beside a refusal
     throw Refusal(r.reason + " (" + json_path + ")");
@@ -184,6 +195,7 @@ void add_register(CLI::App& app, Runner& run) {
   auto* frame = cmd->add_option("--frame", args->frame, "Frame to register (0-based)")->check(CLI::NonNegativeNumber);
   auto* frames = cmd->add_option("--frames", args->frames, "Fuse the first N frames (per-pixel median depth)")->check(CLI::PositiveNumber);
   frame->excludes(frames);
+  cmd->add_flag("--no-report", args->no_report, "Skip report.html (the HTML page of the result, see facereg report)");
   cmd->callback([&run, args] {
     run = [args] {
       return guarded("register", [args] {

@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   facereg::cli::add_register(app, run);
   facereg::cli::add_evaluate(app, run);
   facereg::cli::add_bench(app, run);
+  facereg::cli::add_report(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -125,4 +125,17 @@ Evidence gather_evidence(const FineTarget& target, const FaceRegion& ct_region, 
 // Fills the cell summary of `evidence` (cells, biased_cells, max_cell_bias_*) and decides.
 Verdict decide(Evidence& evidence, const VerdictThresholds& thresholds = {});
 
+// Every verdict rule as a row (the report's table), in the order decide() tests them: what it
+// measures, the value, the limit, and whether it passes. `evidence` as decide() left it (cells
+// filled). decide() refuses on the first row that fails.
+struct RuleCheck {
+  std::string rule;  // Verdict::rule's name
+  std::string what;  // in words
+  double value = 0;
+  double threshold = 0;
+  std::string comparison;  // ">=" or "<=": value must be ... threshold to pass
+  bool pass = false;
+};
+std::vector<RuleCheck> verdict_checks(const Evidence& evidence, const VerdictThresholds& thresholds = {});
+
 }  // namespace facereg
