@@ -50,14 +50,10 @@ Vec3 vec_of(const nlohmann::json& a) { return {a[0].get<double>(), a[1].get<doub
 
 double jnum(const nlohmann::json& j, const char* key) { return j.contains(key) && j[key].is_number() ? j[key].get<double>() : NAN; }
 
-std::string img(const std::string& id, const Image<Rgb>& im, const std::string& alt) {
-  return "<img id=\"" + id + "\" alt=\"" + esc(alt) + "\" width=\"" + std::to_string(im.width) + "\" height=\"" +
-         std::to_string(im.height) + "\" src=\"" + png_data_uri(im) + "\">";
-}
-
-// CT slices at 1 mm per pixel are small on screen: shown at 0.5 mm per pixel, nearest neighbour.
-Image<Rgb> slice2x(const Image<Rgb>& slice) {
-  return zoomed(slice, Eigen::AlignedBox2i(Eigen::Vector2i(0, 0), Eigen::Vector2i(slice.width - 1, slice.height - 1)), 2);
+// Shown `scale` times larger by the browser, pixels kept sharp: a zoom costs no PNG bytes.
+std::string img(const std::string& id, const Image<Rgb>& im, const std::string& alt, int scale = 1) {
+  return "<img id=\"" + id + "\" alt=\"" + esc(alt) + "\" width=\"" + std::to_string(im.width * scale) + "\" height=\"" +
+         std::to_string(im.height * scale) + (scale > 1 ? "\" class=\"px" : "") + "\" src=\"" + png_data_uri(im) + "\">";
 }
 
 const char* kStyle = R"(
@@ -66,9 +62,9 @@ h1 .ok{color:#127a2b} h1 .refused{color:#b00020}
 .banner{padding:.6em 1em;border-radius:4px;margin:.5em 0 1em}
 .banner.ok{background:#e6f4ea} .banner.refused{background:#fde7e9;border:2px solid #b00020}
 figure{display:inline-block;margin:0 1em 1em 0;vertical-align:top} figcaption{font-size:.9em;max-width:640px}
-img{image-rendering:auto;max-width:100%;height:auto}
+img{max-width:100%;height:auto} img.px{image-rendering:pixelated}
 table{border-collapse:collapse;margin:.5em 0 1.5em} td,th{border:1px solid #ccc;padding:.25em .6em;text-align:left}
-td.n{text-align:right;font-variant-numeric:tabular-nums}
+td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
 tr.failed{background:#fde7e9;font-weight:bold} tr.failed td.res{color:#b00020}
 td.pass{color:#127a2b} td.fail{color:#b00020} td.skip{color:#777}
 .bar{position:relative;width:512px;height:1.4em;font-size:.8em;margin-bottom:.6em} .bar span{position:absolute;transform:translateX(-50%);white-space:nowrap}
@@ -101,33 +97,34 @@ std::string report_html(const nlohmann::json& j, const ReportScene& scene) {
       << "</p>\n";
   }
 
+  std::ostringstream pics;  // after the verdict and the path: the numbers first, then the pictures
   if (pose) {
     const RenderResult render = render_pinhole(*scene.skin, *pose, cap.camera);
     // The face fills a fraction of the frame: the pictures zoom in on it (~480 px high).
     const Eigen::AlignedBox2i box = render_box(render);
     const int scale = std::clamp(480 / (box.sizes().y() + 1), 1, 4);
     const Image<Rgb> overlay = overlay_picture(cap.color, render);
-    h << "<h2>CT skin over the colour frame</h2>\n<figure>" << img("overlay", overlay, "CT skin overlay")
-      << "<figcaption>The whole frame.</figcaption></figure><figure>"
-      << img("overlay-zoom", zoomed(overlay, box, scale), "CT skin overlay, zoomed") << "<figcaption>The CT skin rendered through the "
-      << (ok ? "registered" : "tried")
-      << " pose (tinted), its outline in green: it should follow the face's silhouette, nose and eyes. Zoomed " << scale
-      << "&times;.</figcaption></figure>\n";
+    pics << "<h2>CT skin over the colour frame</h2>\n<figure>" << img("overlay", overlay, "CT skin overlay")
+         << "<figcaption>The whole frame.</figcaption></figure><figure>"
+         << img("overlay-zoom", zoomed(overlay, box, 1), "CT skin overlay, zoomed", scale)
+         << "<figcaption>The CT skin rendered through the " << (ok ? "registered" : "tried")
+         << " pose (tinted), its outline in green: it should follow the face's silhouette, nose and eyes. Zoomed " << scale
+         << "&times;.</figcaption></figure>\n";
     const auto face = face_frame(scene.ct_landmarks);
     if (face) {
       const ResidualMap rm = residual_map(cap, render, face_region(*face), *pose, frames);
-      h << "<h2>Residual map</h2>\n<figure>" << img("residuals", zoomed(rm.picture, box, scale), "residual map")
-        << "<figcaption>Each face-region depth pixel's distance to the CT skin (red: the camera sees skin in front of the CT skin). "
-        << rm.points << " pixels, median |r| " << num(rm.median_abs_mm) << " mm at a median depth of " << num(rm.median_depth_mm, 0)
-        << " mm, where the sensor noise is " << num(rm.sigma_mm) << " mm.</figcaption></figure>\n<figure>"
-        << img("colour-bar", rm.colour_bar, "colour bar") << "<div class=\"bar\">";
+      pics << "<h2>Residual map</h2>\n<figure>" << img("residuals", zoomed(rm.picture, box, 1), "residual map", scale)
+           << "<figcaption>Each face-region depth pixel's distance to the CT skin (red: the camera sees skin in front of the CT skin). "
+           << rm.points << " pixels, median |r| " << num(rm.median_abs_mm) << " mm at a median depth of " << num(rm.median_depth_mm, 0)
+           << " mm, where the sensor noise is " << num(rm.sigma_mm) << " mm.</figcaption></figure>\n<figure>"
+           << img("colour-bar", rm.colour_bar, "colour bar") << "<div class=\"bar\">";
       const double ticks[5] = {-rm.range_mm, -rm.sigma_mm, 0, rm.sigma_mm, rm.range_mm};
       const std::string names[5] = {"&minus;" + num(rm.range_mm) + " mm", "&minus;&sigma;", "0", "+&sigma;",
                                     "+" + num(rm.range_mm) + " mm"};
       for (int i = 0; i < 5; ++i)
-        h << "<span style=\"left:" << num(50.0 * (ticks[i] / rm.range_mm + 1.0), 1) << "%\">" << names[i] << "</span>";
-      h << "</div><figcaption>Residual in mm; the black ticks mark &plusmn;&sigma;, the D415's expected noise (" << num(rm.sigma_mm)
-        << " mm).</figcaption></figure>\n";
+        pics << "<span style=\"left:" << num(50.0 * (ticks[i] / rm.range_mm + 1.0), 1) << "%\">" << names[i] << "</span>";
+      pics << "</div><figcaption>Residual in mm; the black ticks mark &plusmn;&sigma;, the D415's expected noise (" << num(rm.sigma_mm)
+           << " mm).</figcaption></figure>\n";
       if (scene.ct) {
         std::vector<Vec3> pts;  // the face-region camera points in the CT
         const Rigid to_ct = pose->inverse();
@@ -140,15 +137,15 @@ std::string report_html(const nlohmann::json& j, const ReportScene& scene) {
             }
         // Through the face: the eye-midpoint's axial and coronal planes, the sagittal midline.
         const Vec3 c = face->origin;
-        h << "<h2>CT slices with the " << (ok ? "registered" : "tried")
-          << " camera points</h2>\n<p>Magenta: camera points within 1 mm of the slice (every other pixel).</p>\n";
+        pics << "<h2>CT slices with the " << (ok ? "registered" : "tried")
+             << " camera points</h2>\n<p>Magenta: camera points within 1 mm of the slice (every other pixel).</p>\n";
         const char* names3[3] = {"sagittal", "coronal", "axial"};
         for (int axis : {2, 1, 0})
-          h << "<figure>" << img(std::string("slice-") + names3[axis], slice2x(ct_slice(*scene.ct, axis, c, pts)), names3[axis])
-            << "<figcaption>" << names3[axis] << " through LPS (" << num(c.x(), 1) << ", " << num(c.y(), 1) << ", " << num(c.z(), 1)
-            << ") mm</figcaption></figure>\n";
+          pics << "<figure>" << img(std::string("slice-") + names3[axis], ct_slice(*scene.ct, axis, c, pts), names3[axis], 2)
+               << "<figcaption>" << names3[axis] << " through LPS (" << num(c.x(), 1) << ", " << num(c.y(), 1) << ", " << num(c.z(), 1)
+               << ") mm</figcaption></figure>\n";
       } else {
-        h << "<h2>CT slices</h2><p>The CT volume could not be read (a CT model folder whose CT has moved): no slices.</p>\n";
+        pics << "<h2>CT slices</h2><p>The CT volume could not be read (a CT model folder whose CT has moved): no slices.</p>\n";
       }
     }
     // Landmark pairs, as coarse used them (none on the surface-search path).
@@ -158,17 +155,17 @@ std::string report_html(const nlohmann::json& j, const ReportScene& scene) {
       for (size_t i = 0; i < l["ids"].size(); ++i)
         pairs.push_back({l["ids"][i].get<int>(), vec_of(l["camera_mm"][i]), vec_of(l["ct_lps_mm"][i])});
     }
-    h << "<h2>Landmarks</h2>\n";
+    pics << "<h2>Landmarks</h2>\n";
     if (pairs.empty()) {
-      h << "<p>No landmark pairs: the pose came from the landmark-free surface search.</p>\n";
+      pics << "<p>No landmark pairs: the pose came from the landmark-free surface search.</p>\n";
     } else {
-      h << "<figure>" << img("landmarks", landmark_picture(cap.color, cap.camera, pairs, *pose, box, scale), "landmark pairs")
-        << "<figcaption>Green: camera landmarks; red: the CT landmarks through the pose; yellow: the pair. The CT and photo "
-           "landmarks differ by 4-15 mm even at the true pose (docs/verdict.md).</figcaption></figure>\n"
-        << "<table id=\"landmark-pairs\"><tr><th>landmark</th><th>distance (mm)</th></tr>";
+      pics << "<figure>" << img("landmarks", landmark_picture(cap.color, cap.camera, pairs, *pose, box, scale), "landmark pairs")
+           << "<figcaption>Green: camera landmarks; red: the CT landmarks through the pose; yellow: the pair. The CT and photo "
+              "landmarks differ by 4-15 mm even at the true pose (docs/verdict.md).</figcaption></figure>\n"
+           << "<table id=\"landmark-pairs\"><tr><th>landmark</th><th>distance (mm)</th></tr>";
       for (const auto& p : pairs)
-        h << "<tr><td>" << p.id << "</td><td class=\"n\">" << num(((*pose) * p.ct_lps_mm - p.camera_mm).norm(), 1) << "</td></tr>";
-      h << "</table>\n";
+        pics << "<tr><td>" << p.id << "</td><td class=\"n\">" << num(((*pose) * p.ct_lps_mm - p.camera_mm).norm(), 1) << "</td></tr>";
+      pics << "</table>\n";
     }
   }
 
@@ -208,6 +205,8 @@ std::string report_html(const nlohmann::json& j, const ReportScene& scene) {
   else
     h << "No landmarks";
   h << " &rarr; coarse &rarr; face crop &rarr; fine (" << num(jnum(metrics, "iterations"), 0) << " iterations) &rarr; verdict.</p>\n";
+
+  h << pics.str();
 
   h << "<h2>Timings</h2>\n<table id=\"timings\"><tr><th>step</th><th>s</th></tr>";
   const nlohmann::json timing = j.value("timing_s", nlohmann::json::object());
