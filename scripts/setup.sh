@@ -19,6 +19,7 @@ PACKAGES=(
   libroslz4-dev liblz4-dev libbz2-dev        # the bag's LZ4 / bz2 chunks
   python3-rosbag                             # independent reading of the bag in tests
   libopenigtlink-dev openigtlink-examples  # OpenIGTLink 1.11; the examples' receiver is a test peer
+  chromium                             # headless: the report test opens report.html
 )
 
 missing=()
