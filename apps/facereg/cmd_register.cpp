@@ -58,6 +58,8 @@ nlohmann::json registration_json(const Registration& r, const CtModel& model, co
                   {"tre_spread_mm", e.tre_spread_mm},
                   {"cell_chi2", e.cell_chi2},
                   {"expected_sigma_mm", e.expected_sigma_mm},
+                  {"noise_scale", r.noise.scale},  // against the D415 datasheet, as used (docs/verdict.md)
+                  {"noise_scale_measured", r.noise.measured_scale},
                   {"median_depth_mm", e.median_depth_mm},
                   {"face_points", e.face_points},
                   {"correspondences", e.correspondences},

@@ -2,12 +2,14 @@
 // CT's -- moved along its normals (offset), deformed by a smooth random field, or another head
 // (scaled, bumped) -- registered with the default pipeline. For each: what the verdict said and
 // the TRE of the fine transform it judged (computed whether accepted or not). The thresholds
-// must accept the genuine rows and never accept a row with max TRE >= 2 mm.
+// must accept the genuine rows (at the datasheet noise; at 2x the TRE spread may refuse a few)
+// and never accept a row with max TRE >= 2 mm.
 //
-//   build/bin/facereg_verdict_study [--no-search] [CT] > study.md   (CT default: data/sample/ct.nrrd)
+//   build/bin/facereg_verdict_study [--no-search] [--datasheet-noise] [CT] > study.md   (CT default: data/sample/ct.nrrd)
 //
 // --no-search: the landmark route alone (no landmark-free surface search after a refusal), so
-// that every row's TRE is that of the landmark pose the verdict judged.
+// that every row's TRE is that of the landmark pose the verdict judged. --datasheet-noise: the
+// noise model at the datasheet's sigma instead of the one measured on each capture.
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -23,8 +25,9 @@ using namespace facereg;
 
 namespace {
 
-SimulateOptions at_pose(double yaw, double pitch, double distance, double depth_scale, bool tube) {
+SimulateOptions at_pose(double yaw, double pitch, double distance, double depth_scale, bool tube, double noise = 1) {
   SimulateOptions o;
+  o.noise = noise;
   o.yaw_deg = yaw;
   o.pitch_deg = pitch;
   o.distance_mm = distance;
@@ -48,6 +51,8 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--no-search")
       options.surface_search = false;
+    else if (std::string(argv[i]) == "--datasheet-noise")
+      options.measure_noise = false;
     else
       path = argv[i];
   }
@@ -69,7 +74,9 @@ int main(int argc, char** argv) {
 
   const std::vector<SimulateOptions> poses = {at_pose(0, 0, 500, 0.001, false), at_pose(30, 0, 650, 0.0001, true),
                                               at_pose(-30, 10, 600, 0.001, false), at_pose(0, -10, 450, 0.0001, true),
-                                              at_pose(15, -5, 700, 0.001, false)};
+                                              at_pose(15, -5, 700, 0.001, false),
+                                              // A noisier sensor (issue 8): twice the datasheet's sigma.
+                                              at_pose(0, 0, 500, 0.001, false, 2), at_pose(30, 0, 650, 0.0001, true, 2)};
   const Vec3 one(1, 1, 1);
   const std::vector<Change> changes = {
       {"none", one, 0, 0, 0, 60, true},
@@ -91,9 +98,12 @@ int main(int argc, char** argv) {
       {"head z1.05", {1, 1, 1.05}, 0, 0, 0, 60, false},
   };
 
-  std::printf("| change | pose | seed | verdict | TRE mean / max (mm) | noise ratio | max cell z | cell chi2 | TRE spread (mm) |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|\n");
-  int genuine = 0, genuine_ok = 0, accepted = 0, wrong_accepted = 0, wrong = 0, wrong_refused = 0;
+  std::printf(
+      "| change | pose | seed | verdict | TRE mean / max (mm) | noise ratio | max cell z | cell chi2 | TRE spread (mm) | noise scale "
+      "(measured) "
+      "|\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  int genuine = 0, genuine_ok = 0, genuine_noisy = 0, genuine_noisy_ok = 0, accepted = 0, wrong_accepted = 0, wrong = 0, wrong_refused = 0;
   double worst_accepted = 0;
   for (const Change& c : changes) {
     const Mesh seen = c.scale == one && c.bump_mm == 0 ? skin : warp_head(skin, centre, c.scale, bumps, c.bump_mm);
@@ -111,16 +121,22 @@ int main(int argc, char** argv) {
         if (has_fine) t = compute_tre(targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
         const Evidence& e = r.evidence;
         char pose[96];
-        std::snprintf(pose, sizeof pose, "yaw %+.0f pitch %+.0f %.0f mm%s", p.yaw_deg, p.pitch_deg, p.distance_mm, p.tube ? " tube" : "");
+        std::snprintf(pose, sizeof pose, "yaw %+.0f pitch %+.0f %.0f mm%s%s", p.yaw_deg, p.pitch_deg, p.distance_mm, p.tube ? " tube" : "",
+                      p.noise != 1 ? " noise 2x" : "");
         char tre[48] = "-";
         if (has_fine) std::snprintf(tre, sizeof tre, "%.2f / %.2f", t.mean_mm, t.max_mm);
         const std::string verdict = r.ok ? "ok" : "refused (" + (r.rule.empty() ? r.stage : r.rule) + ")";
-        std::printf("| %s | %s | %llu | %s | %s | %.2f | %.1f | %.2f | %.2f |\n", c.name, pose, static_cast<unsigned long long>(seed),
-                    verdict.c_str(), tre, e.noise_ratio, e.max_cell_bias_z, e.cell_chi2, e.tre_spread_mm);
+        std::printf("| %s | %s | %llu | %s | %s | %.2f | %.1f | %.2f | %.2f | %.2f (%.2f) |\n", c.name, pose,
+                    static_cast<unsigned long long>(seed), verdict.c_str(), tre, e.noise_ratio, e.max_cell_bias_z, e.cell_chi2,
+                    e.tre_spread_mm, r.noise.scale, r.noise.measured_scale);
         std::fflush(stdout);
-        if (c.genuine) {
+        if (c.genuine && p.noise == 1) {
           ++genuine;
           genuine_ok += r.ok;
+        }
+        if (c.genuine && p.noise != 1) {
+          ++genuine_noisy;
+          genuine_noisy_ok += r.ok;
         }
         if (r.ok) {
           ++accepted;
@@ -134,8 +150,8 @@ int main(int argc, char** argv) {
       }
   }
   std::printf(
-      "\nGenuine (no change or a uniform offset) accepted: %d / %d. Accepted: %d, worst max TRE among them %.2f mm; "
-      "accepted with max TRE >= 2 mm: %d. Fine transforms with max TRE >= 2 mm refused: %d / %d.\n",
-      genuine_ok, genuine, accepted, worst_accepted, wrong_accepted, wrong_refused, wrong);
+      "\nGenuine (no change or a uniform offset) accepted: %d / %d at the datasheet noise, %d / %d at 2x. Accepted: %d, worst max "
+      "TRE among them %.2f mm; accepted with max TRE >= 2 mm: %d. Fine transforms with max TRE >= 2 mm refused: %d / %d.\n",
+      genuine_ok, genuine, genuine_noisy_ok, genuine_noisy, accepted, worst_accepted, wrong_accepted, wrong_refused, wrong);
   return wrong_accepted == 0 && genuine_ok == genuine ? 0 : 1;
 }

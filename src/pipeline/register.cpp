@@ -193,6 +193,11 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
   const auto lm = find_camera_landmarks(cap, detector, o.landmarks);
   reg.timing.landmarks_s = since(t);
   const std::vector<Vec3> points = depth_points(cap);  // for the crop and the search alike
+  // The capture's own depth noise, not the datasheet's, weighs fine and sets the verdict's sigma.
+  if (o.measure_noise) {
+    reg.noise_estimate = estimate_depth_noise(cap);
+    reg.noise.set_measured(reg.noise_estimate.coefficient, reg.noise_estimate.median_depth_mm);
+  }
 
   // 2. Coarse from the landmarks, then crop, fine, verdict.
   std::string first;  // why the landmark route gave no transform

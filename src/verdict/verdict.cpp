@@ -9,8 +9,21 @@
 
 namespace facereg {
 
+void NoiseModel::set_measured(double coefficient, double z_mm) {
+  measured_scale = 0;
+  scale = 1.0;
+  if (!(coefficient > 0 && z_mm > 0)) return;
+  const double measured = coefficient * z_mm * z_mm;
+  // The relief does not average out over fused frames; the sensor noise does.
+  const double sensor = std::sqrt(std::max(0.0, measured * measured - model_sigma_mm * model_sigma_mm)) / fusion_factor();
+  measured_scale = sensor / (datasheet_coefficient() * z_mm * z_mm);
+  if (measured_scale >= kMinMeasuredScale) scale = std::min(measured_scale, kMaxScale);
+}
+
+double NoiseModel::fusion_factor() const { return frames > 1 ? std::sqrt(M_PI / (2.0 * frames)) : 1.0; }
+
 double NoiseModel::sigma_mm(double z_mm) const {
-  const double sz = sigma_z_mm(z_mm) * (frames > 1 ? std::sqrt(M_PI / (2.0 * frames)) : 1.0);
+  const double sz = sigma_z_mm(z_mm) * fusion_factor();
   const double sq = depth_unit_mm / std::sqrt(12.0);
   return std::sqrt(sz * sz + sq * sq + model_sigma_mm * model_sigma_mm);
 }

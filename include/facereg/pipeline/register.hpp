@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "facereg/capture/capture.hpp"
+#include "facereg/capture/depth_noise.hpp"
 #include "facereg/coarse/coarse.hpp"
 #include "facereg/coarse/surface_search.hpp"
 #include "facereg/face/camera_landmarks.hpp"
@@ -58,7 +59,10 @@ struct RegisterOptions {
   // off): search the pose over the surface before refusing (surface_search.hpp).
   bool surface_search = true;
   SurfaceSearchOptions search;
-  int frames = 1;                 // how many frames the capture fused (noise model)
+  int frames = 1;  // how many frames the capture fused (noise model)
+  // Measure the capture's depth noise (depth_noise.hpp) and scale the noise model by it; false =
+  // the datasheet's (scale 1).
+  bool measure_noise = true;
   size_t max_face_points = 8000;  // pixel-stride subsampling above this (fine-stage time)
 };
 
@@ -79,7 +83,8 @@ struct Registration {
   Evidence evidence;
   Stability stability;
   NoiseModel noise;
-  std::vector<Vec3> face_points;  // camera mm, the cropped face points fine registered
+  DepthNoiseEstimate noise_estimate;  // the capture's own noise (when measure_noise)
+  std::vector<Vec3> face_points;      // camera mm, the cropped face points fine registered
   RegistrationTiming timing;
 };
 

@@ -27,8 +27,24 @@ struct NoiseModel {
   int frames = 1;              // fused frames (per-pixel median)
   // CT skin model error: the iso-surface of a 0.96 x 0.96 x 1.5 mm CT places the skin to ~0.1-0.2 mm.
   double model_sigma_mm = 0.15;
-  // Single-frame D415 depth RMS at depth z (mm).
-  double sigma_z_mm(double z_mm) const { return z_mm * z_mm * subpixel / (focal_px * baseline_mm); }
+  // The capture's own sensor noise against the datasheet's (capture/depth_noise.hpp), as used.
+  // The estimate sees sensor noise plus the skin's own relief off a local quadric (model_sigma_mm
+  // below, taken out in quadrature); on datasheet-noise captures it still reads 1.0-1.17, and a
+  // scale that loose lets a stretched head through (docs/verdict.md). So: 1 below
+  // kMinMeasuredScale (the verdict's calibration), the measurement above, at most kMaxScale.
+  double scale = 1.0;
+  double measured_scale = 0;  // the sensor's estimate before the rules above (0 = none)
+  static constexpr double kMinMeasuredScale = 1.25;
+  static constexpr double kMaxScale = 3.0;
+  // sigma_z = coefficient * z^2 by the datasheet.
+  double datasheet_coefficient() const { return subpixel / (focal_px * baseline_mm); }
+  // Single-frame depth RMS at depth z (mm): the D415 model times the capture's scale.
+  double sigma_z_mm(double z_mm) const { return scale * z_mm * z_mm * datasheet_coefficient(); }
+  // Sets scale (and measured_scale) from the coefficient measured on the capture (sigma = c z^2
+  // at its median depth z; a capture fused from `frames` frames as it is); keeps 1 when c <= 0.
+  void set_measured(double coefficient, double z_mm);
+  // The per-pixel median of `frames` frames keeps this fraction of one frame's noise sigma.
+  double fusion_factor() const;
   // Expected residual sigma of one (fused) point at depth z: the median of n frames of Gaussian
   // noise has sigma * sqrt(pi / 2n) ~ 1.25 sigma / sqrt(n); quantisation is not averaged away.
   double sigma_mm(double z_mm) const;

@@ -1,0 +1,139 @@
+// The depth noise measured from the capture alone (capture/depth_noise.hpp) against the noise the
+// simulator put in: 1x and 2x the D415 model, several poses and distances, with and without the
+// operating room's occluders. The window size was chosen on noise-free captures (seed 3: the face's
+// own relief against the window); these seeds (4101+) only checked it.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "facereg/capture/depth_noise.hpp"
+#include "facereg/evaluate/evaluate.hpp"
+#include "facereg/face/ct_face.hpp"
+#include "facereg/pipeline/register.hpp"
+#include "facereg/simulate/simulate.hpp"
+#include "facereg/verdict/verdict.hpp"
+#include "reg_fixture.hpp"
+#include "test_support.hpp"
+
+namespace facereg {
+namespace {
+
+const Mesh& sample_skin() { return test::prepared_ct().skin; }
+
+// The measured scale against the simulator's (the datasheet coefficient times --noise).
+double measured_scale(const Capture& c) {
+  const DepthNoiseEstimate e = estimate_depth_noise(c);
+  EXPECT_TRUE(e.ok);
+  EXPECT_GT(e.windows, 50);
+  return e.coefficient / NoiseModel{}.datasheet_coefficient();
+}
+
+TEST(DepthNoise, FlatTargetGivesTheSimulatedSigma) {
+  for (const double distance : {400.0, 650.0}) {
+    SimulateOptions o;
+    // 0.1 mm units: a fronto-parallel plane at a whole number of millimetres would round most of
+    // the 1 mm-unit noise away (no dither from the surface), unlike any face.
+    o.depth_scale = 0.0001;
+    o.distance_mm = distance;
+    o.seed = 4101;
+    for (const double k : {1.0, 2.0}) {
+      o.noise = k;
+      const double s = measured_scale(simulate(flat_target_mesh(), o).frames[0]);
+      std::printf("flat %.0f mm noise %.0fx: measured %.3fx\n", distance, k, s);
+      EXPECT_NEAR(s / k, 1.0, 0.1) << distance << " mm, " << k << "x";
+    }
+  }
+}
+
+TEST(DepthNoise, FaceCapturesGiveTheSimulatedSigmaWithinTwentyPercent) {
+  struct Case {
+    double yaw, pitch, roll, distance;
+    bool occluded;
+  };
+  const Case cases[] = {{0, 0, 0, 500, false}, {30, 0, 0, 650, false},  {-25, 15, 0, 420, false},
+                        {0, 10, 0, 550, true}, {-40, 0, 20, 600, true}, {35, -15, 0, 700, true}};
+  uint64_t seed = 4200;
+  for (const Case& c : cases)
+    for (const double k : {1.0, 2.0}) {
+      SimulateOptions o;
+      o.yaw_deg = c.yaw;
+      o.pitch_deg = c.pitch;
+      o.roll_deg = c.roll;
+      o.distance_mm = c.distance;
+      o.noise = k;
+      o.seed = ++seed;
+      o.tube = o.tape = o.eye_pads = c.occluded;
+      if (c.occluded) o.drape = DrapeEdge::kChin;
+      const double s = measured_scale(simulate(sample_skin(), o).frames[0]);
+      std::printf("yaw %+.0f pitch %+.0f roll %+.0f %.0f mm%s noise %.0fx: measured %.3fx\n", c.yaw, c.pitch, c.roll, c.distance,
+                  c.occluded ? " occluded" : "", k, s);
+      EXPECT_NEAR(s / k, 1.0, 0.2) << "yaw " << c.yaw << " pitch " << c.pitch << " " << c.distance << " mm, " << k << "x";
+    }
+}
+
+TEST(DepthNoise, NoiseModelTakesTheMeasuredScaleBeyondItsBiasAndCapped) {
+  NoiseModel m;
+  m.model_sigma_mm = 0;  // no skin relief to take out: the scale is the coefficient's ratio
+  const double c = m.datasheet_coefficient();
+  m.set_measured(2.0 * c, 500);
+  EXPECT_DOUBLE_EQ(m.scale, 2.0);
+  EXPECT_NEAR(m.sigma_z_mm(500), 2 * 500.0 * 500.0 * c, 1e-12);
+  m.set_measured(1.2 * c, 500);  // within the estimator's bias on datasheet-noise faces
+  EXPECT_DOUBLE_EQ(m.scale, 1.0);
+  EXPECT_DOUBLE_EQ(m.measured_scale, 1.2);
+  m.set_measured(0.7 * c, 500);  // below the datasheet: its best case
+  EXPECT_DOUBLE_EQ(m.scale, 1.0);
+  m.set_measured(5.0 * c, 500);
+  EXPECT_DOUBLE_EQ(m.scale, NoiseModel::kMaxScale);
+  m.set_measured(0, 500);  // no estimate
+  EXPECT_DOUBLE_EQ(m.scale, 1.0);
+  EXPECT_DOUBLE_EQ(m.measured_scale, 0);
+  // The skin's relief (model_sigma_mm) comes out in quadrature: 0.15 mm at 500 mm is 0.41 of
+  // the datasheet sigma (0.362 mm).
+  NoiseModel r;
+  const double sigma = r.datasheet_coefficient() * 500 * 500;
+  r.set_measured(std::hypot(2 * sigma, 0.15) / (500.0 * 500.0), 500);
+  EXPECT_NEAR(r.scale, 2.0, 1e-9);
+}
+
+// Issue 8: captures at twice the datasheet noise were refused by noise_ratio where the pose was
+// right. Measured, the noise model follows the capture: they register (intubated too), and the
+// datasheet-only pipeline still refuses them by noise_ratio.
+TEST(DepthNoise, TwiceTheDatasheetNoiseRegistersWhereThePoseIsRight) {
+  const auto& ct = test::prepared_ct();
+  const FaceDetector detector;
+  const CtModel model = make_ct_model(ct.skin, find_ct_face(ct.skin, detector).landmarks);
+  struct Case {
+    double yaw, pitch, distance;
+    bool tube;
+  };
+  uint64_t seed = 4400;
+  int datasheet_refused = 0;
+  for (const Case& c : {Case{0, 0, 500, true}, Case{20, 5, 550, false}, Case{-15, 0, 450, true}}) {
+    SimulateOptions o;
+    o.yaw_deg = c.yaw;
+    o.pitch_deg = c.pitch;
+    o.distance_mm = c.distance;
+    o.tube = c.tube;
+    o.noise = 2;
+    o.seed = ++seed;
+    const Simulation sim = simulate(ct.skin, o);
+    const Registration r = register_capture(model, sim.frames[0], detector);
+    const TreStats tre = compute_tre(ct.tre_targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
+    std::printf("yaw %+.0f pitch %+.0f %.0f mm%s, 2x noise: ok=%d (%s) scale %.2f (measured %.2f) noise ratio %.2f, TRE max %.2f mm\n",
+                c.yaw, c.pitch, c.distance, c.tube ? " tube" : "", r.ok, r.reason.c_str(), r.noise.scale, r.noise.measured_scale,
+                r.evidence.noise_ratio, tre.max_mm);
+    EXPECT_TRUE(r.ok) << r.reason;
+    EXPECT_NEAR(r.noise.scale, 2.0, 0.4);
+    EXPECT_LT(tre.max_mm, 1.0);
+    RegisterOptions datasheet;
+    datasheet.measure_noise = false;
+    datasheet.surface_search = false;
+    const Registration d = register_capture(model, sim.frames[0], detector, datasheet);
+    datasheet_refused += !d.ok && d.rule == "noise_ratio";
+  }
+  EXPECT_EQ(datasheet_refused, 3) << "the datasheet's sigma refuses these captures";
+}
+
+}  // namespace
+}  // namespace facereg
