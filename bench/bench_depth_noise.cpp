@@ -2,17 +2,14 @@
 // once per capture: a frontal 500 mm capture of the sample CT, bare and in the operating room.
 #include <benchmark/benchmark.h>
 
+#include "bench_sample.hpp"
 #include "facereg/capture/depth_noise.hpp"
 #include "facereg/simulate/simulate.hpp"
-#include "facereg/skin/skin.hpp"
-#include "facereg/volume/read_volume.hpp"
 
 namespace {
 
-const facereg::Mesh& skin() {
-  static const facereg::Mesh mesh = facereg::extract_skin(facereg::read_volume(std::string(FACEREG_SOURCE_DIR) + "/data/sample/ct.nrrd"));
-  return mesh;
-}
+// The sample CT's skin, prepared once with the other benchmarks' sample.
+const facereg::Mesh& skin() { return facereg::benchdata::sample().skin; }
 
 void BM_EstimateDepthNoise640x480(benchmark::State& state) {
   facereg::SimulateOptions o;
