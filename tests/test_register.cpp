@@ -247,10 +247,10 @@ TEST(Register, IntubatedCapturesRegister) {
     double noise;
   };
   const Case cases[] = {
-      {{0, 0, 500, 0.001, true}, 1},
-      {{30, 0, 550, 0.001, true}, 1},
-      {{-30, 0, 550, 0.0001, true}, 1},
-      {{0, 15, 600, 0.001, true}, 1},
+      {{0, 0, 500, 0.001, true}, 1}, {{30, 0, 550, 0.001, true}, 1}, {{-30, 0, 550, 0.0001, true}, 1}, {{0, 15, 600, 0.001, true}, 1},
+      // Not yet: {{0, 0, 550, 0.001, true}, 2} -- its fine pose is right (TRE max 0.37 mm) but the verdict's
+      // noise_ratio (datasheet noise) refuses 2x noise; it joins once the per-capture noise
+      // estimate (branch occluders) is merged.
   };
   for (const Case& c : cases) {
     SimulateOptions so = options_for(c.pose, 31);
