@@ -111,7 +111,7 @@ TEST(BagReal, AlignedDepthKeepsTheRawDepth) {
     const double raw_in_view = median(raw_depth_in_colour_view(i, raw));
     // The colour camera sees the middle of the wider depth view (fx 613 vs 390 px), from 14 mm
     // away: its median is compared with the median of the depth pixels inside its view, not of
-    // all of them (measured, frames 0 / 1: aligned 1543 / 1546 mm, raw in view 1576 / 1578 mm,
+    // all of them (measured, frames 0 / 1: aligned 1543 / 1545 mm, raw in view 1576 / 1578 mm,
     // raw overall 1471 / 1478 mm). The 2.1 % gap is not the units or the extrinsics (those are
     // checked above and below): per depth pixel the colour camera sees 2.51 colour pixels of the
     // near objects and 2.43 of the 1.7 m wall, and this histogram is steep at its median (docs/bag.md).
