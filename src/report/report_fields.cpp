@@ -32,6 +32,14 @@ std::optional<Rigid> rigid_of(const nlohmann::json& rows) {
   return t;
 }
 
+// The CT a ct-face folder names, as ct-face was given it (relative to the folder ct-face ran in).
+std::optional<std::string> model_ct_path(const std::string& dir) {
+  std::ifstream in(fs::path(dir) / "ct_face.json");
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.contains("ct") || !j["ct"].is_string()) return std::nullopt;
+  return j["ct"].get<std::string>();
+}
+
 }  // namespace
 
 void add_report_fields(nlohmann::json& j, const Registration& r, const CtModel& model, const VerdictThresholds& thresholds) {
@@ -66,7 +74,12 @@ void add_report_fields(nlohmann::json& j, const Registration& r, const CtModel& 
   // Absolute, so `facereg report` finds them from any folder.
   if (j.contains("capture") && j["capture"].contains("dir"))
     j["capture"]["dir_absolute"] = fs::absolute(j["capture"]["dir"].get<std::string>()).lexically_normal().string();
-  if (j.contains("ct")) j["ct_absolute"] = fs::absolute(j["ct"].get<std::string>()).lexically_normal().string();
+  if (j.contains("ct")) {
+    const std::string ct = j["ct"].get<std::string>();
+    j["ct_absolute"] = fs::absolute(ct).lexically_normal().string();
+    // A ct-face folder: the CT it was made from, resolved here as register resolved it.
+    if (const auto volume = model_ct_path(ct)) j["ct_volume_absolute"] = fs::absolute(*volume).lexically_normal().string();
+  }
 }
 
 std::optional<Rigid> report_pose(const nlohmann::json& j) {
@@ -75,12 +88,11 @@ std::optional<Rigid> report_pose(const nlohmann::json& j) {
   return std::nullopt;
 }
 
-std::optional<Volume> model_ct_volume(const std::string& dir) {
-  std::ifstream in(fs::path(dir) / "ct_face.json");
-  nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
-  if (j.is_discarded() || !j.contains("ct") || !j["ct"].is_string()) return std::nullopt;
+std::optional<Volume> model_ct_volume(const std::string& dir, const std::string& ct_path) {
+  const std::optional<std::string> path = ct_path.empty() ? model_ct_path(dir) : ct_path;
+  if (!path) return std::nullopt;
   try {
-    return read_volume(j["ct"].get<std::string>());
+    return read_volume(*path);
   } catch (const InputError&) {
     return std::nullopt;  // moved or deleted since: the page says it has no slices
   }
@@ -113,7 +125,7 @@ ReportSources load_report_sources(const nlohmann::json& j) {
   }
   if (fs::exists(fs::path(ct) / "ct_face.json")) {  // a ct-face folder: its skin, its CT if still there
     s.skin = read_ply((fs::path(ct) / "skin.ply").string());
-    s.ct = model_ct_volume(ct);
+    s.ct = model_ct_volume(ct, j.value("ct_volume_absolute", ""));
   } else {
     s.ct = read_volume(ct);
     s.skin = extract_skin(*s.ct);

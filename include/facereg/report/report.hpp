@@ -47,7 +47,8 @@ struct ReportSources {
   ReportScene scene() const { return {&skin, ct_landmarks, ct ? &*ct : nullptr, &capture}; }
 };
 ReportSources load_report_sources(const nlohmann::json& registration);
-// The CT a `facereg ct-face` folder was made from (its ct_face.json names it); empty when unreadable.
-std::optional<Volume> model_ct_volume(const std::string& ct_face_dir);
+// The CT a `facereg ct-face` folder was made from (its ct_face.json names it, relative to where
+// ct-face ran), or `ct_path` when given; empty when unreadable.
+std::optional<Volume> model_ct_volume(const std::string& ct_face_dir, const std::string& ct_path = "");
 
 }  // namespace facereg
