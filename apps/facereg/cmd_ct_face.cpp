@@ -1,4 +1,4 @@
-// facereg ct-face: CT in, skin surface and face landmarks (LPS mm) out.
+// facereg ct-face: CT or MR in, skin surface and face landmarks (LPS mm) out.
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -55,7 +55,9 @@ int run_ct_face(const CtFaceArgs& args) {
   const std::unique_ptr<FaceDetector> detector = detector_future.get();
   const double model_wait_s = since(t);
   progress(cmd, "finding the face");
-  const CtFace face = find_ct_face(skin, *detector);
+  CtFace face = find_ct_face(skin, *detector);
+  const auto places = drop_landmarks_at_field_edge(face.landmarks, volume);
+  const std::string modality = head_modality(info.modality, skin_info);
 
   t = Clock::now();
   const std::filesystem::path out(args.out);
@@ -71,9 +73,21 @@ int run_ct_face(const CtFaceArgs& args) {
                  {"spacing_mm", vec(volume.spacing)},
                  {"origin_lps_mm", vec(volume.origin)},
                  {"direction_columns_lps", {vec(volume.direction.col(0)), vec(volume.direction.col(1)), vec(volume.direction.col(2))}}};
-  j["skin"] = {{"iso_hu", skin_info.iso_hu},       {"air_hu", skin_info.air_hu},
-               {"tissue_hu", skin_info.tissue_hu}, {"head_volume_ml", skin_info.head_volume_ml},
-               {"vertices", skin_info.vertices},   {"triangles", skin_info.triangles}};
+  j["modality"] = modality;
+  j["modality_source"] = info.modality.empty() ? "histogram guess (no DICOM Modality tag)" : "DICOM Modality tag";
+  // The level is in the volume's units: HU only on a CT in HU.
+  j["skin"] = {{"level", skin_info.iso_hu},
+               {"units", skin_info.hounsfield ? "HU" : "volume units (not HU)"},
+               {"air_level", skin_info.air_hu},
+               {"tissue_level", skin_info.tissue_hu},
+               {"level_rule", skin_info.level_rule},
+               {"background_noise", skin_info.background_noise},
+               {"edge_sigma_mm", skin_info.edge_sigma_mm},
+               {"model_sigma_mm", skin_info.model_sigma_mm},
+               {"head_volume_ml", skin_info.head_volume_ml},
+               {"vertices", skin_info.vertices},
+               {"triangles", skin_info.triangles}};
+  if (skin_info.hounsfield) j["skin"]["iso_hu"] = skin_info.iso_hu;
   nlohmann::json landmarks = nlohmann::json::array(), pixels = nlohmann::json::array();
   for (int i = 0; i < kLandmarkCount; ++i) {
     landmarks.push_back(face.landmarks.valid[i] ? vec(face.landmarks.points[i]) : nlohmann::json(nullptr));
@@ -81,10 +95,20 @@ int run_ct_face(const CtFaceArgs& args) {
   }
   j["landmarks_lps_mm"] = landmarks;
   j["landmarks_px"] = pixels;
+  // Landmarks the field of view cut off (off_skin: the ray missed the skin) or that lie on the
+  // cut (at_field_edge): null in landmarks_lps_mm, unused by the registration.
+  nlohmann::json off_field = nlohmann::json::array(), place_names = nlohmann::json::array();
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    place_names.push_back(to_string(places[i]));
+    if (places[i] != LandmarkPlace::on_skin) off_field.push_back(i);
+  }
+  j["landmark_places"] = place_names;
+  j["landmarks_off_field"] = off_field;
   j["registration_landmarks"] = {kRegistrationFirst, kRegistrationLast};
   j["face_direction_lps"] = vec(face.face_direction);
   j["up_direction_lps"] = vec(face.up_direction);
   j["detector_score"] = face.detector_score;
+  j["nose_relief_mm"] = face.nose_relief_mm;
   j["directions_tried"] = face.directions_tried;
   j["picture"] = {{"file", "face.png"},
                   {"width", face.picture.width},
@@ -107,8 +131,9 @@ int run_ct_face(const CtFaceArgs& args) {
   json_out << j.dump(2) << "\n";
   if (!json_out) throw InputError((out / "ct_face.json").string() + ": cannot write");
   const int valid = face.landmarks.valid_count();
-  progress(cmd, "face found (score " + std::to_string(face.detector_score) + "), " + std::to_string(valid) +
-                    "/68 landmarks on the skin; wrote " + args.out);
+  progress(cmd, modality + ", skin level " + std::to_string(skin_info.iso_hu) + (skin_info.hounsfield ? " HU" : "") +
+                    "; face found (score " + std::to_string(face.detector_score) + "), " + std::to_string(valid) +
+                    "/68 landmarks on the skin, " + std::to_string(off_field.size()) + " off the field or on its edge; wrote " + args.out);
   return 0;
 }
 
@@ -117,10 +142,11 @@ int run_ct_face(const CtFaceArgs& args) {
 void add_ct_face(CLI::App& app, Runner& run) {
   auto args = std::make_shared<CtFaceArgs>();
   auto* cmd =
-      app.add_subcommand("ct-face", "CT -> skin surface (skin.ply), face picture (face.png), face landmarks in LPS mm (ct_face.json)");
+      app.add_subcommand("ct-face", "CT/MR -> skin surface (skin.ply), face picture (face.png), face landmarks in LPS mm (ct_face.json)");
   cmd->add_option("--ct", args->ct, "DICOM folder or .nii/.nii.gz/.nrrd/.nhdr/.mha/.mhd volume")->required();
   cmd->add_option("--out", args->out, "output folder (created)")->required();
-  cmd->add_option("--series", args->series, "DICOM SeriesInstanceUID to read (default: the CT series with most slices)");
+  cmd->add_option("--series", args->series,
+                  "DICOM SeriesInstanceUID to read (default: the CT series with most slices, else the T1 MR series)");
   cmd->callback([&run, args] { run = [args] { return guarded("ct-face", [args] { return run_ct_face(*args); }); }; });
 }
 

@@ -89,6 +89,7 @@ nlohmann::json registration_json(const Registration& r, const CtModel& model, co
                            {"hypotheses", r.search.hypotheses}};
   j["capture"] = {{"dir", a.capture}, {"frame", a.frame}, {"frames_fused", frames}, {"depth_scale", cap.depth_scale}};
   j["ct"] = a.ct_model.empty() ? a.ct : a.ct_model;
+  j["model"] = {{"modality", model.modality}, {"skin_level", model.iso_hu}, {"model_sigma_mm", model.model_sigma_mm}};
   return j;
 }
 
@@ -118,16 +119,20 @@ int run_register(const RegisterArgs& a) {
     detector = detector_future.get();
   } else {
     progress("register", "preparing the CT " + a.ct);
-    const Volume ct = read_volume(a.ct);
+    VolumeReadInfo read_info;
+    const Volume ct = read_volume(a.ct, {}, &read_info);
     ct_read_s = since(t);
     auto ts = Clock::now();
-    Mesh skin = extract_skin(ct);
+    SkinInfo skin_info;
+    Mesh skin = extract_skin(ct, {}, &skin_info);
     skin_s = since(ts);
     detector = detector_future.get();
     ts = Clock::now();
-    const CtFace face = find_ct_face(skin, *detector);
+    CtFace face = find_ct_face(skin, *detector);
+    drop_landmarks_at_field_edge(face.landmarks, ct);
     ct_face_s = since(ts);
     model = make_ct_model(std::move(skin), face.landmarks);
+    set_volume_facts(model, read_info, skin_info);
   }
   const double ct_s = since(t);
 

@@ -45,7 +45,11 @@ int run_simulate(const SimulateArgs& a) {
     progress("simulate", "extracting the skin");
     SkinInfo sinfo;
     skin = extract_skin(volume, {}, &sinfo);
-    skin_json = {{"iso_hu", sinfo.iso_hu}, {"vertices", sinfo.vertices}, {"triangles", sinfo.triangles}};
+    skin_json = {{"level", sinfo.iso_hu},
+                 {"units", sinfo.hounsfield ? "HU" : "volume units (not HU)"},
+                 {"modality", head_modality(vinfo.modality, sinfo)},
+                 {"vertices", sinfo.vertices},
+                 {"triangles", sinfo.triangles}};
   }
   progress("simulate", "rendering " + std::to_string(a.options.frames) + " frame(s)");
   const Simulation sim = simulate(skin, a.options);

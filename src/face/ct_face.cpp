@@ -67,6 +67,39 @@ bool lift(const Mesh& skin, const RenderResult& render, const OrthoView& view, c
   return true;
 }
 
+// The nose's relief: how far the nose tip (30) stands in front of both the mean of the eye
+// corners (36, 39, 42, 45) and the nasion (27) along the face direction (the smaller of the
+// two); -inf without them. Adult noses: 15-25 mm. On the cut of a defaced volume the "nose tip"
+// lies on the cut, behind the brow the "nasion" found.
+double nose_relief_mm(const Landmarks3D& lm, const Vec3& face_direction) {
+  const double none = -std::numeric_limits<double>::infinity();
+  if (!lm.valid[30] || !lm.valid[27]) return none;
+  Vec3 eyes = Vec3::Zero();
+  for (int i : {36, 39, 42, 45}) {
+    if (!lm.valid[i]) return none;
+    eyes += lm.points[i] / 4.0;
+  }
+  return std::min((lm.points[30] - eyes).dot(face_direction), (lm.points[30] - lm.points[27]).dot(face_direction));
+}
+
+// Below this a "face" is a shading pattern on a flat surface (a defaced volume's cut).
+constexpr double kMinNoseReliefMm = 8.0;
+
+// A face's landmarks in 3D, loosely (adults and children, any ancestry): the nose tip 8-40 mm
+// in front of the eye corners and nasion, inner eye corners 18-50 mm apart, outer 55-125 mm.
+// dlib also answers to shading patterns that are no face: the cut of a defaced volume, an ear
+// seen from the side; their lifted landmarks break these.
+std::string implausible_face(const Landmarks3D& lm, const Vec3& face_direction, double& relief) {
+  relief = nose_relief_mm(lm, face_direction);
+  if (!(relief >= kMinNoseReliefMm)) return "no nose tip standing out";
+  if (relief > 40) return "a nose tip " + std::to_string(static_cast<int>(relief)) + " mm in front of the eyes";
+  if (!lm.valid[39] || !lm.valid[42]) return "no eye corners";
+  const double inner = (lm.points[39] - lm.points[42]).norm(), outer = (lm.points[36] - lm.points[45]).norm();
+  if (inner < 18 || inner > 50 || outer < 55 || outer > 125)
+    return "eye corners " + std::to_string(static_cast<int>(inner)) + "/" + std::to_string(static_cast<int>(outer)) + " mm apart";
+  return {};
+}
+
 }  // namespace
 
 OrthoView face_view(const Mesh& skin, const Vec3& face_direction, const Vec3& up, double mm_per_px, double margin_mm) {
@@ -122,6 +155,8 @@ CtFace find_ct_face(const Mesh& skin, const FaceDetector& detector, const CtFace
   if (skin.triangles.empty()) throw InputError("no skin surface to find a face on");
   CtFace face;
   const auto directions = ct_face_search_directions();
+  int flat_faces = 0;
+  std::string not_faces;  // why the first face-like pattern was not a face
   // Pass 1 without upsampling: at 0.5 mm/px a face is ~300 px wide, far above dlib's 80 px
   // window, so this finds it cheaply; pass 2 upsamples for coarse pictures.
   for (int pass = 0; pass < 2; ++pass) {
@@ -147,15 +182,63 @@ CtFace find_ct_face(const Mesh& skin, const FaceDetector& detector, const CtFace
       for (int i = 0; i < kLandmarkCount; ++i) face.landmarks.valid[i] = lift(skin, render, view, found->px[i], face.landmarks.points[i]);
       for (int i = 0; i < kLandmarkCount; ++i)
         if (!face.landmarks.valid[i]) face.landmarks.points[i] = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+      // dlib's detector also answers to face-like shading patterns (the cut of a defaced
+      // volume, an ear): the lifted landmarks must make a face in 3D.
+      double relief = 0;
+      const std::string why_not = implausible_face(face.landmarks, dir, relief);
+      if (!why_not.empty()) {
+        if (not_faces.empty()) not_faces = why_not;
+        ++flat_faces;
+        face.landmarks = Landmarks3D{};
+        face.timing.lift_s += seconds_since(t);
+        continue;
+      }
       face.picture = std::move(picture);
       face.depth = std::move(render.depth);
-      face.timing.lift_s = seconds_since(t);
+      face.timing.lift_s += seconds_since(t);
+      face.nose_relief_mm = relief;
       face.timing.total_s = seconds_since(t_start);
       return face;
     }
   }
-  throw Refusal("no face found on the CT skin in any of " + std::to_string(face.directions_tried) +
-                " views (axis-aligned face directions and ups tried)");
+  std::string flat;
+  if (flat_faces > 0)
+    flat = "; " + std::to_string(flat_faces) + " face-like pattern(s) whose landmarks are no face in 3D (first: " + not_faces + ")";
+  throw Refusal("no face found on the skin in any of " + std::to_string(face.directions_tried) +
+                " views (axis-aligned face directions and ups tried" + flat +
+                "): the volume may be defaced (face removed for anonymisation) or its field of view may miss the face");
+}
+
+const char* to_string(LandmarkPlace place) {
+  switch (place) {
+    case LandmarkPlace::on_skin:
+      return "on_skin";
+    case LandmarkPlace::at_field_edge:
+      return "at_field_edge";
+    default:
+      return "off_skin";
+  }
+}
+
+std::array<LandmarkPlace, kLandmarkCount> drop_landmarks_at_field_edge(Landmarks3D& landmarks, const Volume& volume) {
+  std::array<LandmarkPlace, kLandmarkCount> place;
+  // Marching cubes closes nothing at the box: within about a voxel of it the mesh is the cut.
+  const double margin_mm = 1.5 * volume.spacing.maxCoeff();
+  for (int i = 0; i < kLandmarkCount; ++i) {
+    if (!landmarks.valid[i]) {
+      place[i] = LandmarkPlace::off_skin;
+      continue;
+    }
+    const Vec3 ijk = volume.to_index(landmarks.points[i]);
+    double to_edge = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a) to_edge = std::min(to_edge, std::min(ijk[a], volume.size[a] - 1 - ijk[a]) * volume.spacing[a]);
+    place[i] = to_edge < margin_mm ? LandmarkPlace::at_field_edge : LandmarkPlace::on_skin;
+    if (place[i] == LandmarkPlace::at_field_edge) {
+      landmarks.valid[i] = false;
+      landmarks.points[i] = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+  }
+  return place;
 }
 
 }  // namespace facereg

@@ -46,20 +46,28 @@ CtModel make_ct_model(Mesh skin, const Landmarks3D& landmarks, const CtModelOpti
   return m;
 }
 
+void set_volume_facts(CtModel& m, const VolumeReadInfo& read, const SkinInfo& skin) {
+  m.iso_hu = skin.iso_hu;
+  m.modality = head_modality(read.modality, skin);
+  m.model_sigma_mm = skin.model_sigma_mm;
+}
+
 CtModel prepare_ct_model(const std::string& ct_path, const FaceDetector& detector, const CtModelOptions& o) {
   const auto t0 = Clock::now();
   auto t = Clock::now();
-  const Volume ct = read_volume(ct_path);
+  VolumeReadInfo read_info;
+  const Volume ct = read_volume(ct_path, {}, &read_info);
   const double read_s = since(t);
   t = Clock::now();
   SkinInfo info;
   Mesh skin = extract_skin(ct, {}, &info);
   const double skin_s = since(t);
   t = Clock::now();
-  const CtFace face = find_ct_face(skin, detector);
+  CtFace face = find_ct_face(skin, detector);
+  drop_landmarks_at_field_edge(face.landmarks, ct);
   const double face_s = since(t);
   CtModel m = make_ct_model(std::move(skin), face.landmarks, o);
-  m.iso_hu = info.iso_hu;
+  set_volume_facts(m, read_info, info);
   m.timing.read_s = read_s;
   m.timing.skin_s = skin_s;
   m.timing.face_s = face_s;
@@ -91,7 +99,14 @@ CtModel load_ct_model(const std::string& dir, const CtModelOptions& o) {
   Mesh skin = read_ply((fs::path(dir) / "skin.ply").string());
   if (skin.normals.size() != skin.vertices.size()) throw InputError((fs::path(dir) / "skin.ply").string() + ": no vertex normals");
   CtModel m = make_ct_model(std::move(skin), lm, o);
-  if (j.contains("skin") && j["skin"].contains("iso_hu")) m.iso_hu = j["skin"]["iso_hu"].get<double>();
+  if (j.contains("skin")) {
+    const auto& sj = j["skin"];
+    if (sj.contains("level") && sj["level"].is_number()) m.iso_hu = sj["level"].get<double>();
+    if (sj.contains("iso_hu") && sj["iso_hu"].is_number()) m.iso_hu = sj["iso_hu"].get<double>();  // older ct_face.json
+    if (sj.contains("model_sigma_mm") && sj["model_sigma_mm"].is_number()) m.model_sigma_mm = sj["model_sigma_mm"].get<double>();
+  }
+  if (j.contains("modality") && j["modality"].is_string()) m.modality = j["modality"].get<std::string>();
+  if (!(m.model_sigma_mm > 0) || m.model_sigma_mm > 5) throw InputError(json_path + ": skin.model_sigma_mm must lie in (0, 5] mm");
   m.timing.total_s = since(t0);
   return m;
 }
@@ -183,6 +198,7 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
   Registration reg;
   reg.noise.depth_unit_mm = cap.depth_scale * 1000.0;
   reg.noise.frames = std::max(1, o.frames);
+  reg.noise.model_sigma_mm = model.model_sigma_mm;
   auto done = [&] {
     reg.timing.total_s = since(t0);
     return reg;

@@ -8,35 +8,16 @@
 
 namespace facereg {
 
-double auto_skin_iso_hu(const Volume& volume, double* air_hu, double* tissue_hu) {
-  // 10 HU bins over [-1100, 300): the air peak sits near -1000 (or the scanner's -1024
-  // floor), soft tissue (skin, fat, muscle, brain) between -200 and 200.
-  constexpr double lo = -1100, bin = 10;
-  constexpr int bins = 140;
-  std::vector<size_t> hist(bins, 0);
-  for (float v : volume.values) {
-    const int b = static_cast<int>(std::floor((v - lo) / bin));
-    if (b >= 0 && b < bins) ++hist[b];
-  }
-  auto peak = [&](double from, double to, double fallback) {
-    const int b0 = static_cast<int>((from - lo) / bin), b1 = static_cast<int>((to - lo) / bin);
-    int best = -1;
-    for (int b = b0; b < b1; ++b)
-      if (hist[b] > 0 && (best < 0 || hist[b] > hist[best])) best = b;
-    return best < 0 ? fallback : lo + (best + 0.5) * bin;
-  };
-  const double air = peak(-1100, -700, -1000), tissue = peak(-200, 200, 20);
-  if (air_hu) *air_hu = air;
-  if (tissue_hu) *tissue_hu = tissue;
-  // Half way between the two plateaus is where a blurred step edge (the scanner's point
-  // spread across the skin) crosses half its height: the unbiased edge position. Clamped to
-  // the -700..-200 HU range that surface-rendering practice uses for skin on CT.
-  // CT stores integer HU: a half-integer iso-value keeps the surface off the grid points, where
-  // marching cubes would emit zero-area triangles.
-  return std::floor(std::clamp(0.5 * (air + tissue), -700.0, -200.0)) + 0.5;
+namespace detail {
+
+std::string level_text(const HeadMask& head) {
+  const double v = head.iso_hu;
+  std::string s = std::to_string(v);
+  s.erase(s.find_last_not_of('0') + 1);
+  if (s.back() == '.') s.pop_back();
+  return head.level.hounsfield ? s + " HU" : "level " + s + " (volume units)";
 }
 
-namespace detail {
 namespace {
 
 // The grid the opening runs on: the volume's voxels binned `factor` at a time per axis.
@@ -69,8 +50,10 @@ Coarse coarse_grid(const Volume& volume, double radius_mm) {
 
 HeadMask head_mask(const Volume& volume, const SkinOptions& options) {
   HeadMask head;
-  head.iso_hu = std::isnan(options.iso_hu) ? auto_skin_iso_hu(volume, &head.air_hu, &head.tissue_hu) : options.iso_hu;
-  if (!std::isnan(options.iso_hu)) auto_skin_iso_hu(volume, &head.air_hu, &head.tissue_hu);
+  head.level = auto_skin_level(volume);
+  head.iso_hu = std::isnan(options.iso_hu) ? head.level.iso : options.iso_hu;
+  head.air_hu = head.level.air;
+  head.tissue_hu = head.level.tissue;
   const size_t n = volume.voxel_count();
   const Size3 size = volume.size;
   Mask above(n);
@@ -133,8 +116,8 @@ HeadMask head_mask(const Volume& volume, const SkinOptions& options) {
   head.voxels = static_cast<size_t>(std::count(solid.begin(), solid.end(), 1));
   const double voxel_ml = volume.spacing.prod() / 1000.0;
   if (head.voxels * voxel_ml < options.min_head_volume_ml)
-    throw InputError("no head in the volume: the largest object above " + std::to_string(static_cast<int>(std::lround(head.iso_hu))) +
-                     " HU is " + std::to_string(static_cast<int>(std::lround(head.voxels * voxel_ml))) + " mL (a head is > " +
+    throw InputError("no head in the volume: the largest object above " + level_text(head) + " is " +
+                     std::to_string(static_cast<int>(std::lround(head.voxels * voxel_ml))) + " mL (a head is > " +
                      std::to_string(static_cast<int>(options.min_head_volume_ml)) + " mL)");
   head.solid = std::move(solid);
   return head;
@@ -162,8 +145,11 @@ std::vector<float> skin_field(const Volume& volume, const HeadMask& head, const 
   const int nx = box.hi[0] - box.lo[0] + 1, ny = box.hi[1] - box.lo[1] + 1, nz = box.hi[2] - box.lo[2] + 1;
   std::vector<float> field(static_cast<size_t>(nx) * ny * nz);
   const float iso = static_cast<float>(head.iso_hu);
-  const float air = static_cast<float>(std::min(head.air_hu, head.iso_hu - 100));
-  const float tissue = static_cast<float>(std::max(head.tissue_hu, head.iso_hu + 100));
+  // At least a tenth of the air/tissue contrast either side of the level (100 HU on CT), in
+  // the volume's own units.
+  const double margin = std::max(0.1 * std::abs(head.tissue_hu - head.air_hu), 1e-3 * std::max(1.0, std::abs(head.iso_hu)));
+  const float air = static_cast<float>(std::min(head.air_hu, head.iso_hu - margin));
+  const float tissue = static_cast<float>(std::max(head.tissue_hu, head.iso_hu + margin));
   size_t out = 0;
   for (int k = box.lo[2]; k <= box.hi[2]; ++k)
     for (int j = box.lo[1]; j <= box.hi[1]; ++j)

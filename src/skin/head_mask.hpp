@@ -10,8 +10,12 @@ namespace facereg::detail {
 struct HeadMask {
   Mask solid;  // head tissue plus filled airways/sinuses
   double iso_hu = 0, air_hu = 0, tissue_hu = 0;
+  SkinLevel level;    // the automatic level and what it rests on (iso_hu may be the caller's)
   size_t voxels = 0;  // in `solid`
 };
+
+// "-497.5 HU" or "level 34.5 (volume units)": the level in messages.
+std::string level_text(const HeadMask& head);
 
 // Throws InputError when no component reaches options.min_head_volume_ml.
 HeadMask head_mask(const Volume& volume, const SkinOptions& options);

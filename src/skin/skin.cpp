@@ -15,6 +15,7 @@
 #include <cmath>
 
 #include "facereg/core/error.hpp"
+#include "facereg/core/select.hpp"
 #include "head_mask.hpp"
 
 namespace facereg {
@@ -56,7 +57,51 @@ struct Field {
   }
 };
 
+struct EdgeNoise {
+  double background = 0;  // volume units
+  double sigma_mm = 0;    // median noise / |gradient| over the vertices
+};
+
+// The noise of the air next to the head (in the box, not head, below the level: MR noise and
+// ghosts, CT air noise) against the steepness of the edge at the vertices: how far noise moves
+// the iso-crossing.
+EdgeNoise edge_noise(const Volume& volume, const detail::HeadMask& head, const detail::Box3& box, const Field& field,
+                     const Mat3& gradient_to_lps, const Mesh& mesh, const Vec3& box_lo) {
+  EdgeNoise e;
+  // Every second voxel per axis: plenty for a median, an eighth of the memory.
+  std::vector<float> air;
+  for (int k = box.lo[2]; k <= box.hi[2]; k += 2)
+    for (int j = box.lo[1]; j <= box.hi[1]; j += 2)
+      for (int i = box.lo[0]; i <= box.hi[0]; i += 2) {
+        const size_t idx = volume.index(i, j, k);
+        if (!head.solid[idx] && volume.values[idx] < head.iso_hu) air.push_back(volume.values[idx]);
+      }
+  if (air.size() < 100 || mesh.vertices.empty()) return e;
+  const float centre = median(air);
+  for (float& v : air) v = std::abs(v - centre);
+  e.background = 1.4826 * median(air);
+  if (e.background <= 0) return e;
+  std::vector<double> sigma;
+  const size_t step = std::max<size_t>(1, mesh.vertices.size() / 20000);
+  for (size_t v = 0; v < mesh.vertices.size(); v += step) {
+    const Vec3 local = volume.to_index(mesh.vertices[v].cast<double>()) - box_lo;
+    const double g = (gradient_to_lps * field.gradient_at(local)).norm();
+    if (g > 0) sigma.push_back(e.background / g);
+  }
+  e.sigma_mm = sigma.empty() ? 0 : median(sigma);
+  return e;
+}
+
 }  // namespace
+
+double skin_model_sigma_mm(const Vec3& spacing_mm, double edge_sigma_mm) {
+  const double voxel_mm = std::cbrt(spacing_mm.prod());
+  return std::max(0.15 * std::max(1.0, voxel_mm / 1.2), edge_sigma_mm);
+}
+
+std::string head_modality(const std::string& dicom_modality, const SkinInfo& info) {
+  return dicom_modality.empty() ? info.modality_guess : dicom_modality;
+}
 
 Mesh extract_skin(const Volume& volume, const SkinOptions& options, SkinInfo* info) {
   if (volume.voxel_count() == 0 || volume.values.size() != volume.voxel_count()) throw InputError("empty volume");
@@ -126,12 +171,19 @@ Mesh extract_skin(const Volume& volume, const SkinOptions& options, SkinInfo* in
     if (face.dot(mesh.normals[t[0]] + mesh.normals[t[1]] + mesh.normals[t[2]]) < 0) std::swap(t[1], t[2]);
     mesh.triangles.push_back(t);
   }
-  if (mesh.triangles.empty()) throw InputError("no head in the volume: no skin surface at " + std::to_string(head.iso_hu) + " HU");
+  const EdgeNoise edge = edge_noise(volume, head, box, field, gradient_to_lps, mesh, box_lo);
+  if (mesh.triangles.empty()) throw InputError("no head in the volume: no skin surface at " + detail::level_text(head));
   if (info) {
     info->iso_hu = head.iso_hu;
     info->air_hu = head.air_hu;
     info->tissue_hu = head.tissue_hu;
+    info->hounsfield = head.level.hounsfield;
+    info->modality_guess = head.level.modality_guess;
+    info->level_rule = std::isnan(options.iso_hu) ? head.level.rule : "given";
     info->head_volume_ml = head.voxels * volume.spacing.prod() / 1000.0;
+    info->background_noise = edge.background;
+    info->edge_sigma_mm = edge.sigma_mm;
+    info->model_sigma_mm = skin_model_sigma_mm(volume.spacing, edge.sigma_mm);
     info->vertices = static_cast<int>(mesh.vertices.size());
     info->triangles = static_cast<int>(mesh.triangles.size());
   }

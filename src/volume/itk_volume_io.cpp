@@ -88,8 +88,34 @@ std::string describe(const SeriesEntry& s) {
   return out.str();
 }
 
-// The CT series with most slices: the planning CT is the thickest stack, scouts and dose
-// reports are short or not CT. Without any CT series, the series with most slices.
+// How a series fits as the head volume, higher first: a CT (the planning CT), then an MR
+// whose description says T1 (the navigation MR: T1, MPRAGE, SPGR, BRAVO, TFE), then other MR,
+// then the rest; a single slice (a localizer, a 1-slice map) and a localizer/scout/derived map
+// last. Ties go to the series with most slices.
+int series_rank(const SeriesEntry& s) {
+  if (s.files.size() < 2) return 0;
+  std::string d = s.description;
+  std::transform(d.begin(), d.end(), d.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  const auto has = [&d](const char* word) { return d.find(word) != std::string::npos; };
+  if (has("LOCALI") || has("SCOUT") || has("SURVEY") || has("ADC") || has("MAP")) return 1;
+  if (s.modality == "CT") return 5;
+  if (s.modality == "MR") return has("T1") || has("MPRAGE") || has("SPGR") || has("BRAVO") || has("TFE") ? 4 : 3;
+  return 2;
+}
+
+const char* rank_reason(int rank) {
+  switch (rank) {
+    case 5:
+      return "the CT series with most slices";
+    case 4:
+      return "the T1 MR series with most slices (no CT)";
+    case 3:
+      return "the MR series with most slices (no CT, no T1 named)";
+    default:
+      return "the series with most slices (no CT nor MR volume)";
+  }
+}
+
 const SeriesEntry& choose_series(const std::vector<SeriesEntry>& series, const std::string& wanted_uid, const std::string& dir,
                                  std::string& note) {
   const SeriesEntry* best = nullptr;
@@ -104,15 +130,14 @@ const SeriesEntry& choose_series(const std::vector<SeriesEntry>& series, const s
     note = "series " + describe(*best) + " chosen by --series";
     return *best;
   }
-  bool any_ct = false;
-  for (const auto& s : series) any_ct |= s.modality == "CT";
-  for (const auto& s : series)
-    if ((!any_ct || s.modality == "CT") && (!best || s.files.size() > best->files.size())) best = &s;
+  for (const auto& s : series) {
+    if (!best || series_rank(s) > series_rank(*best) || (series_rank(s) == series_rank(*best) && s.files.size() > best->files.size()))
+      best = &s;
+  }
   if (series.size() == 1) {
     note = "one DICOM series: " + describe(*best);
   } else {
-    note = std::to_string(series.size()) + " DICOM series; chose " + describe(*best) +
-           (any_ct ? ", the CT series with most slices" : ", the series with most slices (none is CT)") + "; others:";
+    note = std::to_string(series.size()) + " DICOM series; chose " + describe(*best) + ", " + rank_reason(series_rank(*best)) + "; others:";
     for (const auto& s : series)
       if (&s != best) note += " " + describe(s);
     note += "; pick another with --series UID";
@@ -156,7 +181,7 @@ RawVolume itk_read_dicom_folder(const std::string& dir, const std::string& serie
     if (chosen.files.size() < 2)
       throw InputError(dir + ": DICOM series " + chosen.uid + " has a single slice: a 2D image, not a CT volume");
     auto reader = itk::ImageSeriesReader<ItkVolume>::New();
-    // GDCMImageIO applies each file's RescaleSlope/Intercept, so the values are HU.
+    // GDCMImageIO applies each file's RescaleSlope/Intercept, so a CT's values are HU.
     reader->SetImageIO(itk::GDCMImageIO::New());
     reader->SetFileNames(chosen.files);
     reader->Update();
@@ -165,6 +190,7 @@ RawVolume itk_read_dicom_folder(const std::string& dir, const std::string& serie
     v.note = note;
     v.series_uid = chosen.uid;
     v.series_found = static_cast<int>(series.size());
+    v.modality = chosen.modality;
     if (v.size[2] < 2) throw InputError(dir + ": DICOM series " + chosen.uid + " has a single slice: a 2D image, not a CT volume");
     return v;
   } catch (const itk::ExceptionObject& e) {

@@ -16,6 +16,7 @@ struct RawVolume {
   std::vector<float> values;
   std::string series_uid;  // DICOM SeriesInstanceUID read
   int series_found = 0;    // DICOM series in the folder
+  std::string modality;    // DICOM Modality (0008,0060) of the series read; empty for files
   std::string note;        // which series was chosen and why
 };
 

@@ -82,6 +82,7 @@ Volume read_volume(const std::string& path, const VolumeReadOptions& options, Vo
     info->series_uid = raw.series_uid;
     info->series_found = raw.series_found;
     info->note = raw.note;
+    info->modality = raw.modality;
   }
   return v;
 }

@@ -30,6 +30,7 @@ struct CtFace {
   Vec3 face_direction;        // LPS unit vector from the head towards the viewer (anterior if labelled right)
   Vec3 up_direction;          // LPS unit vector of picture up (superior if labelled right)
   double detector_score = 0;  // dlib detection confidence
+  double nose_relief_mm = 0;  // the nose tip in front of the eye corners and the nasion (>= 8 mm, else not a face)
   int directions_tried = 0;
   OrthoView view;          // the picture's geometry: pixel (x, y) looks along view.forward
   Image<uint8_t> picture;  // normal-angle picture, 0 = background
@@ -48,12 +49,28 @@ Image<uint8_t> normal_angle_picture(const RenderResult& render, const OrthoView&
 
 // Directions tried, in order: anterior (-Y, up +Z), then posterior, right, left with up +Z, then
 // every other axis-aligned (face, up) pair. First pass without upsampling; if no direction
-// shows a face, a second pass with up to options.max_upsample. Throws Refusal when no face.
+// shows a face, a second pass with up to options.max_upsample. Detections whose lifted landmarks
+// make no face in 3D (nose tip 8-40 mm in front of the eye corners and nasion, inner eye
+// corners 18-50 mm apart, outer 55-125 mm) are skipped: dlib answers to the cut of a defaced
+// volume and to an ear seen from the side. Throws Refusal when no face (a defaced volume, or a
+// field of view that misses the face), naming those causes.
 CtFace find_ct_face(const Mesh& skin, const FaceDetector& detector, const CtFaceOptions& options = {});
 
 // The picture in colour with all 68 landmarks drawn, the registration set (27-47) larger and
 // red, the others green; written as PNG. Throws InputError when the file cannot be written.
 void save_face_picture(const CtFace& face, const std::string& png_path);
+
+// Where a CT landmark lies against the volume's field of view.
+enum class LandmarkPlace {
+  on_skin,        // on the skin, inside the field
+  at_field_edge,  // within 1.5 voxels of the volume's box: on the cut the field makes (a nose tip at the edge)
+  off_skin,       // its ray missed the skin: beyond the field (a chin cut off) or a hole
+};
+const char* to_string(LandmarkPlace place);
+
+// Marks landmarks at the field's edge invalid (the surface there is the cut, not skin, so they
+// would pull the coarse fit) and returns every landmark's place.
+std::array<LandmarkPlace, kLandmarkCount> drop_landmarks_at_field_edge(Landmarks3D& landmarks, const Volume& volume);
 
 // The orientations of the search above, in order: (face direction, up) pairs.
 std::vector<std::pair<Vec3, Vec3>> ct_face_search_directions();

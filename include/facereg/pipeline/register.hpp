@@ -12,8 +12,10 @@
 #include "facereg/face/face_detector.hpp"
 #include "facereg/fine/face_region.hpp"
 #include "facereg/fine/fine.hpp"
+#include "facereg/skin/skin.hpp"
 #include "facereg/verdict/stability.hpp"
 #include "facereg/verdict/verdict.hpp"
+#include "facereg/volume/read_volume.hpp"
 
 namespace facereg {
 
@@ -24,7 +26,11 @@ struct CtModel {
   FaceRegion region;         // the face region, from the landmarks
   FineTarget target;         // skin samples of the region (+ margin) with normals, KD-tree built
   std::vector<Vec3> probes;  // points inside the head where the verdict gauges the TRE (interior_probe_points)
-  double iso_hu = 0;         // skin iso-value (NaN when unknown, e.g. from a cached model)
+  double iso_hu = 0;         // skin iso-value, volume units (NaN when unknown, e.g. from a cached model)
+  std::string modality;      // "CT" or "MR" (DICOM tag, else the histogram's guess); empty when unknown
+  // The verdict's skin-model error for this volume (SkinInfo::model_sigma_mm; the CT default
+  // when unknown): register_capture puts it in the noise model.
+  double model_sigma_mm = NoiseModel{}.model_sigma_mm;
   struct Timing {
     double read_s = 0, skin_s = 0, face_s = 0, target_s = 0, total_s = 0;
   } timing;
@@ -39,9 +45,13 @@ struct CtModelOptions {
 
 // From a skin mesh and its landmarks (throws Refusal when the landmarks do not give a face frame).
 CtModel make_ct_model(Mesh skin, const Landmarks3D& landmarks, const CtModelOptions& options = {});
-// read_volume + extract_skin + find_ct_face + make_ct_model. Throws InputError / Refusal.
+// What the volume and its skin tell the model: level, modality, the verdict's model sigma.
+void set_volume_facts(CtModel& model, const VolumeReadInfo& read, const SkinInfo& skin);
+// read_volume + extract_skin + find_ct_face + make_ct_model, with the modality, the skin level
+// and the model sigma filled in. Throws InputError / Refusal.
 CtModel prepare_ct_model(const std::string& ct_path, const FaceDetector& detector, const CtModelOptions& options = {});
-// The output folder of `facereg ct-face` (skin.ply, ct_face.json) as a model: skips the CT.
+// The output folder of `facereg ct-face` (skin.ply, ct_face.json) as a model: skips the CT
+// (modality, level and model sigma from ct_face.json when it has them).
 CtModel load_ct_model(const std::string& ct_face_dir, const CtModelOptions& options = {});
 
 // Per-pixel median of the valid depths of `frames` (same camera); a pixel valid in fewer than

@@ -1,0 +1,120 @@
+// Issue 15: registration against an MR model, and against a CT stored without its rescale.
+// Simulated D415 captures of the T1 head register with max TRE < 1.5 mm; a capture of the CT
+// patient is refused against the T1; the sample CT in raw units (HU + 1024, air ~ 0) gives the
+// HU skin and the HU registration.
+#include <gtest/gtest.h>
+
+#include "ct_sample.hpp"
+#include "facereg/evaluate/evaluate.hpp"
+#include "facereg/pipeline/register.hpp"
+#include "facereg/simulate/simulate.hpp"
+#include "mri_sample.hpp"
+#include "reg_fixture.hpp"
+
+namespace facereg::test {
+namespace {
+
+struct T1Model {
+  CtModel model;
+  std::vector<Vec3> tre_targets;
+};
+
+const T1Model& t1_model() {
+  static const T1Model* m = [] {
+    auto* r = new T1Model;
+    const PreparedHead& t1 = prepared_t1();
+    r->model = make_ct_model(t1.skin, t1.face.landmarks);
+    r->model.model_sigma_mm = t1.skin_info.model_sigma_mm;
+    TreTargetOptions o;
+    o.iso_hu = static_cast<float>(t1.skin_info.iso_hu);
+    r->tre_targets = tre_targets(t1.volume, o);
+    return r;
+  }();
+  return *m;
+}
+
+void print(const char* what, const Registration& r, const TreStats& tre) {
+  const Evidence& e = r.evidence;
+  std::printf("%s: ok=%d path=%s reason=%s | inl %.3f ratio %.2f ovl %.2f chi2 %.2f spread %.2f | TRE mean %.3f max %.3f mm\n", what, r.ok,
+              r.camera_landmarks.path.c_str(), r.reason.c_str(), e.inlier_fraction, e.noise_ratio, e.overlap, e.cell_chi2, e.tre_spread_mm,
+              tre.mean_mm, tre.max_mm);
+}
+
+TEST(MriRegister, SimulatedT1CapturesRegister) {
+  const T1Model& m = t1_model();
+  const PreparedHead& t1 = prepared_t1();
+  struct Case {
+    const char* what;
+    double yaw;
+    bool tube;
+    double distance;
+  };
+  const Case cases[] = {{"frontal", 0, false, 500}, {"yaw +30", 30, false, 550}, {"yaw -30", -30, false, 600}, {"tube", 0, true, 500}};
+  uint64_t seed = 21;
+  for (const Case& c : cases) {
+    SimulateOptions so;
+    so.yaw_deg = c.yaw;
+    so.tube = c.tube;
+    so.distance_mm = c.distance;
+    so.seed = seed++;
+    const Simulation sim = simulate(t1.skin, so);
+    const Registration r = register_capture(m.model, sim.frames[0], detector());
+    const TreStats tre = compute_tre(m.tre_targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
+    print(c.what, r, tre);
+    EXPECT_EQ(r.noise.model_sigma_mm, t1.skin_info.model_sigma_mm);
+    ASSERT_TRUE(r.ok) << c.what << ": " << r.reason;
+    EXPECT_LT(tre.max_mm, 1.5) << c.what;
+  }
+}
+
+TEST(MriRegister, CtPatientIsRefusedAgainstTheT1) {
+  const T1Model& m = t1_model();
+  for (double yaw : {0.0, 20.0}) {
+    SimulateOptions so;
+    so.yaw_deg = yaw;
+    so.seed = 5;
+    const Simulation sim = simulate(prepared_ct().skin, so);
+    const Registration r = register_capture(m.model, sim.frames[0], detector());
+    print("CT patient vs T1", r, TreStats{});
+    EXPECT_FALSE(r.ok) << yaw;
+  }
+}
+
+TEST(RawCt, SameSkinAsInHounsfieldUnits) {
+  Volume raw = sample_ct();
+  for (float& v : raw.values) v += 1024.0f;  // stored without RescaleIntercept -1024
+  SkinInfo info;
+  const Mesh skin = extract_skin(raw, {}, &info);
+  EXPECT_FALSE(info.hounsfield);
+  EXPECT_EQ(info.modality_guess, "CT");
+  EXPECT_NEAR(info.iso_hu - 1024, -497.5, 25);
+  // Mean distance of the raw skin's vertices to the HU skin.
+  const Mesh& hu = sample_skin();
+  std::vector<Vec3> points;
+  for (const auto& p : hu.vertices) points.push_back(p.cast<double>());
+  const NearestPoint near(points);
+  double sum = 0;
+  size_t n = 0;
+  for (size_t i = 0; i < skin.vertices.size(); i += 7, ++n) sum += near.distance(skin.vertices[i].cast<double>());
+  std::printf("raw CT: level %.1f (HU %.1f), mean vertex distance to the HU skin %.3f mm\n", info.iso_hu, info.iso_hu - 1024, sum / n);
+  EXPECT_LT(sum / n, 0.2);
+
+  // The same registration: both models on the same capture.
+  const CtFace face = find_ct_face(skin, detector());
+  const CtModel raw_model = make_ct_model(skin, face.landmarks);
+  const CtModel hu_model = make_ct_model(hu, find_ct_face(hu, detector()).landmarks);
+  SimulateOptions so;
+  so.yaw_deg = 15;
+  so.seed = 9;
+  const Simulation sim = simulate(hu, so);
+  const Registration a = register_capture(hu_model, sim.frames[0], detector());
+  const Registration b = register_capture(raw_model, sim.frames[0], detector());
+  ASSERT_TRUE(a.ok) << a.reason;
+  ASSERT_TRUE(b.ok) << b.reason;
+  const TreStats between = compute_tre(prepared_ct().tre_targets, b.ct_to_camera, a.ct_to_camera);
+  std::printf("raw vs HU registration: TRE between them mean %.3f max %.3f mm\n", between.mean_mm, between.max_mm);
+  EXPECT_LT(between.max_mm, 0.2);
+}
+
+}  // namespace
+}  // namespace facereg::test
