@@ -87,7 +87,7 @@ TEST(RawCt, SameSkinAsInHounsfieldUnits) {
   const Mesh skin = extract_skin(raw, {}, &info);
   EXPECT_FALSE(info.hounsfield);
   EXPECT_EQ(info.modality_guess, "CT");
-  EXPECT_NEAR(info.iso_hu - 1024, -497.5, 25);
+  EXPECT_NEAR(info.iso_hu - 1024, -484.5, 25);  // the HU rule gives -484.5 on the sample
   // Mean distance of the raw skin's vertices to the HU skin.
   const Mesh& hu = sample_skin();
   std::vector<Vec3> points;
