@@ -248,9 +248,9 @@ TEST(Register, IntubatedCapturesRegister) {
   };
   const Case cases[] = {
       {{0, 0, 500, 0.001, true}, 1}, {{30, 0, 550, 0.001, true}, 1}, {{-30, 0, 550, 0.0001, true}, 1}, {{0, 15, 600, 0.001, true}, 1},
-      // Not yet: {{0, 0, 550, 0.001, true}, 2} -- its fine pose is right (TRE max 0.37 mm) but the verdict's
-      // noise_ratio (datasheet noise) refuses 2x noise; it joins once the per-capture noise
-      // estimate (branch occluders) is merged.
+      // 2x the D415 model: the noise measured from the capture (depth_noise.hpp) sets fine's
+      // weights and the verdict's sigma; with the datasheet's, noise_ratio refused it.
+      {{0, 0, 550, 0.001, true}, 2},
   };
   for (const Case& c : cases) {
     SimulateOptions so = options_for(c.pose, 31);
