@@ -91,8 +91,9 @@ int main(int argc, char** argv) {
   std::mt19937_64 rng(args.seed);
   std::uniform_real_distribution<double> yaw(-60, 60), pitch(-30, 30), distance(400, 700);
   const double rolls[] = {0, -20, 20};
-  std::printf("| # | yaw | pitch | roll | mm | occluders | noise | path | verdict | TRE mean / max (mm) | s |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| # | yaw | pitch | roll | mm | occluders | noise | path | verdict | TRE mean / max (mm) | TRE spread (mm) | noise scale | s |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   Group all, by[kOccluderLevels][2];
   int out_of_view = 0;
   std::vector<double> seconds;
@@ -129,9 +130,10 @@ int main(int argc, char** argv) {
     char tre[48] = "-";
     if (has_fine) std::snprintf(tre, sizeof tre, "%.2f / %.2f", t.mean_mm, t.max_mm);
     const std::string verdict = r.ok ? "ok" : "refused (" + (r.rule.empty() ? r.stage : r.rule) + ")";
-    std::printf("| %d | %+.0f | %+.0f | %+.0f | %.0f | %s%s | %.0fx | %s | %s | %s | %.2f |\n", i, so.yaw_deg, so.pitch_deg, so.roll_deg,
-                so.distance_mm, kOccluders[level], so.tube ? (std::string(" (") + to_string(so.tube_side) + ")").c_str() : "", so.noise,
-                r.camera_landmarks.path.empty() ? "-" : r.camera_landmarks.path.c_str(), verdict.c_str(), tre, seconds.back());
+    std::printf("| %d | %+.0f | %+.0f | %+.0f | %.0f | %s%s | %.0fx | %s | %s | %s | %.2f | %.2f | %.2f |\n", i, so.yaw_deg, so.pitch_deg,
+                so.roll_deg, so.distance_mm, kOccluders[level], so.tube ? (std::string(" (") + to_string(so.tube_side) + ")").c_str() : "",
+                so.noise, r.camera_landmarks.path.empty() ? "-" : r.camera_landmarks.path.c_str(), verdict.c_str(), tre,
+                r.evidence.tre_spread_mm, r.noise.scale, seconds.back());
     std::fflush(stdout);
   }
 

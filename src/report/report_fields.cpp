@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "facereg/core/error.hpp"
+#include "facereg/pipeline/load_capture.hpp"
 #include "facereg/report/report.hpp"
 #include "facereg/skin/mesh_io.hpp"
 #include "facereg/skin/skin.hpp"
@@ -72,8 +73,8 @@ void add_report_fields(nlohmann::json& j, const Registration& r, const CtModel& 
   }
   j["ct_landmarks_lps_mm"] = lm;
   // Absolute, so `facereg report` finds them from any folder.
-  if (j.contains("capture") && j["capture"].contains("dir"))
-    j["capture"]["dir_absolute"] = fs::absolute(j["capture"]["dir"].get<std::string>()).lexically_normal().string();
+  if (j.contains("capture") && j["capture"].contains("path"))
+    j["capture"]["path_absolute"] = fs::absolute(j["capture"]["path"].get<std::string>()).lexically_normal().string();
   if (j.contains("ct")) {
     const std::string ct = j["ct"].get<std::string>();
     j["ct_absolute"] = fs::absolute(ct).lexically_normal().string();
@@ -105,18 +106,15 @@ ReportSources load_report_sources(const nlohmann::json& j) {
     return parent[key].get<std::string>();
   };
   if (!j.contains("capture")) throw InputError("registration.json: no capture");
-  const std::string capture_dir = path_of("dir_absolute", j["capture"], "dir");
+  const std::string capture_path = path_of("path_absolute", j["capture"], "path");
   const std::string ct = path_of("ct_absolute", j, "ct");
   if (!j.contains("ct_landmarks_lps_mm") || j["ct_landmarks_lps_mm"].size() != kLandmarkCount)
     throw InputError("registration.json: no ct_landmarks_lps_mm (written by a facereg older than the report)");
 
   ReportSources s;
-  // The frames register fused: the first N when it fused several, else the one frame.
+  // The frames register fused (a folder or a bag, as register read it).
   const int n = std::max(1, j["capture"].value("frames_fused", 1));
-  const int first = n > 1 ? 0 : j["capture"].value("frame", 0);
-  std::vector<Capture> frames;
-  for (int f = first; f < first + n; ++f) frames.push_back(read_capture(capture_dir, f));
-  s.capture = fuse_frames(frames);
+  s.capture = load_capture(capture_path, j["capture"].value("frame", 0), n > 1 ? n : 0).capture;
   for (int i = 0; i < kLandmarkCount; ++i) {
     const auto& p = j["ct_landmarks_lps_mm"][i];
     if (!p.is_array()) continue;

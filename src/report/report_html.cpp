@@ -215,7 +215,7 @@ std::string report_html(const nlohmann::json& j, const ReportScene& scene) {
 
   const PinholeCamera& c = cap.camera;
   h << "<h2>Inputs</h2>\n<table id=\"inputs\">";
-  h << "<tr><td>capture</td><td>" << esc(j.contains("capture") ? j["capture"].value("dir", "") : "") << ", frame "
+  h << "<tr><td>capture</td><td>" << esc(j.contains("capture") ? j["capture"].value("path", "") : "") << ", frame "
     << (j.contains("capture") ? j["capture"].value("frame", 0) : 0) << ", " << frames << " frame(s) fused</td></tr>";
   h << "<tr><td>colour / depth</td><td>" << c.width << " &times; " << c.height << " px, fx " << num(c.fx, 1) << " fy " << num(c.fy, 1)
     << " cx " << num(c.cx, 1) << " cy " << num(c.cy, 1) << ", depth unit " << num(cap.depth_scale * 1000.0, 3) << " mm</td></tr>";
