@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -269,6 +270,16 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
     return done();
   }
   crop_fine_verdict(model, cap, points, o, reg);
+  if (reg.ok && reg.noise.scale > o.max_search_noise_scale) {
+    reg.ok = false;
+    reg.stage = "verdict";
+    reg.rule = "noisy_search";
+    char why[160];
+    std::snprintf(why, sizeof why,
+                  "the capture's depth noise is %.2f x the D415 model, beyond what the search path is calibrated for (%.2f x)",
+                  reg.noise.scale, o.max_search_noise_scale);
+    reg.reason = why;
+  }
   if (!reg.ok) reg.reason = first + "; the landmark-free surface search proposed a pose, refused: " + reg.reason;
   return done();
 }
