@@ -247,7 +247,10 @@ TEST(Register, IntubatedCapturesRegister) {
     double noise;
   };
   const Case cases[] = {
-      {{0, 0, 500, 0.001, true}, 1}, {{30, 0, 550, 0.001, true}, 1}, {{-30, 0, 550, 0.0001, true}, 1}, {{0, 15, 600, 0.001, true}, 1},
+      {{0, 0, 500, 0.001, true}, 1},
+      {{30, 0, 550, 0.001, true}, 1},
+      {{-30, 0, 550, 0.0001, true}, 1},
+      {{0, 15, 600, 0.001, true}, 1},
       // 2x the D415 model: the noise measured from the capture (depth_noise.hpp) sets fine's
       // weights and the verdict's sigma; with the datasheet's, noise_ratio refused it.
       {{0, 0, 550, 0.001, true}, 2},
