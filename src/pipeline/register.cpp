@@ -253,33 +253,36 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
 
   // 2'. No landmarks, or their pose refused: the landmark-free surface search proposes one, and
   // the same crop, fine and verdict judge it. Landmark pairs play no part in this verdict.
-  t = Clock::now();
-  reg.search = search_capture(model, points, o, reg.noise);
-  reg.timing.coarse_s += since(t);
+  // A capture noisier than the search path's calibration would be refused whatever the search
+  // found (RegisterOptions::max_search_noise_scale): refused before searching, not after.
   reg.camera_landmarks.path = "surface_search";
   reg.coarse = CoarseResult{};
-  reg.coarse.ok = reg.search.ok;
-  reg.coarse.reason = reg.search.reason;
-  reg.coarse.ct_to_camera = reg.search.ct_to_camera;
   reg.fine = FineResult{};
   reg.evidence = Evidence{};
   reg.rule.clear();
+  if (reg.noise.scale > o.max_search_noise_scale) {
+    reg.ok = false;
+    reg.stage = "coarse";  // no pose was proposed: nothing for fine, the verdict or a report to show
+    reg.rule = "noisy_search";
+    char why[160];
+    std::snprintf(why, sizeof why,
+                  "the capture's depth noise is %.2f x the D415 model, beyond what the search path is calibrated for (%.2f x)",
+                  reg.noise.scale, o.max_search_noise_scale);
+    reg.reason = first + "; " + why;
+    return done();
+  }
+  t = Clock::now();
+  reg.search = search_capture(model, points, o, reg.noise);
+  reg.timing.coarse_s += since(t);
+  reg.coarse.ok = reg.search.ok;
+  reg.coarse.reason = reg.search.reason;
+  reg.coarse.ct_to_camera = reg.search.ct_to_camera;
   if (!reg.coarse.ok) {
     reg.stage = "coarse";
     reg.reason = first + "; the landmark-free surface search found no pose: " + reg.search.reason;
     return done();
   }
   crop_fine_verdict(model, cap, points, o, reg);
-  if (reg.ok && reg.noise.scale > o.max_search_noise_scale) {
-    reg.ok = false;
-    reg.stage = "verdict";
-    reg.rule = "noisy_search";
-    char why[160];
-    std::snprintf(why, sizeof why,
-                  "the capture's depth noise is %.2f x the D415 model, beyond what the search path is calibrated for (%.2f x)",
-                  reg.noise.scale, o.max_search_noise_scale);
-    reg.reason = why;
-  }
   if (!reg.ok) reg.reason = first + "; the landmark-free surface search proposed a pose, refused: " + reg.reason;
   return done();
 }
