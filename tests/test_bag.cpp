@@ -6,6 +6,7 @@
 #include <rosbag/view.h>
 #include <std_msgs/String.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -90,6 +91,25 @@ std::vector<double> raw_depth_in_colour_view(const BagInfo& i, const Image<uint1
   return z;
 }
 
+// Of those, the ones the colour camera itself sees: the aligned depth at the colour pixel their
+// centre lands on is on their surface (within the alignment's same-surface rule). The rest are
+// hidden from the colour camera behind nearer objects (the 14 mm baseline's parallax) and can
+// have no colour pixel in any correct alignment: a candidate cause of the median gap, ruled out.
+std::vector<double> raw_depth_seen_by_colour(const BagInfo& i, const Image<uint16_t>& raw, const Capture& aligned) {
+  std::vector<double> z;
+  const PinholeCamera& c = i.color_camera.pinhole;
+  for (int y = 0; y < raw.height; ++y)
+    for (int x = 0; x < raw.width; ++x) {
+      if (!raw(x, y)) continue;
+      const Vec3 p = i.depth_to_color * (i.depth_camera.ray(x, y) * raw(x, y) * i.depth_units * 1000.0);
+      const Eigen::Vector2d px = i.color_camera.project(p);
+      const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+      if (u < 0 || v < 0 || u >= c.width || v >= c.height || !aligned.depth(u, v)) continue;
+      if (std::abs(aligned.depth_mm(u, v) - p.z()) <= std::max(8.0, 0.02 * p.z())) z.push_back(p.z());
+    }
+  return z;
+}
+
 TEST(BagReal, AlignedDepthKeepsTheRawDepth) {
   const BagReader bag(real_bag());
   const BagInfo& i = bag.info();
@@ -109,14 +129,20 @@ TEST(BagReal, AlignedDepthKeepsTheRawDepth) {
       return v;
     }());
     const double raw_in_view = median(raw_depth_in_colour_view(i, raw));
+    const double raw_seen = median(raw_depth_seen_by_colour(i, raw, cap));
     // The colour camera sees the middle of the wider depth view (fx 613 vs 390 px), from 14 mm
     // away: its median is compared with the median of the depth pixels inside its view, not of
     // all of them (measured, frames 0 / 1: aligned 1543 / 1545 mm, raw in view 1576 / 1578 mm,
     // raw overall 1471 / 1478 mm). The 2.1 % gap is not the units or the extrinsics (those are
-    // checked above and below): per depth pixel the colour camera sees 2.51 colour pixels of the
-    // near objects and 2.43 of the 1.7 m wall, and this histogram is steep at its median (docs/bag.md).
+    // checked above and below), nor depth pixels hidden from the colour camera behind nearer
+    // objects (those the colour camera sees have the same median, 1576 / 1578 mm): per depth
+    // pixel the colour camera gets 2.51 colour pixels of the near objects and 2.43 of the 1.7 m
+    // wall, and this histogram is steep at its median (docs/bag.md; issue 9's 1 % is not met).
+    EXPECT_NEAR(raw_seen / raw_in_view, 1.0, 0.002);
     EXPECT_NEAR(median(aligned) / raw_in_view, 1.0, 0.03)
         << "frame " << f << ": aligned " << median(aligned) << " raw in view " << raw_in_view << " raw overall " << raw_all;
+    std::printf("frame %d: aligned median %.1f mm, raw seen by colour %.1f, raw in view %.1f, raw overall %.1f\n", f, median(aligned),
+                raw_seen, raw_in_view, raw_all);
     // Every colour pixel in view gets a depth: (613/390)^2 = 2.47 colour pixels per depth pixel.
     const double per_depth_pixel = aligned.size() / static_cast<double>(raw_depth_in_colour_view(i, raw).size());
     EXPECT_GT(per_depth_pixel, 2.44);

@@ -1,5 +1,6 @@
 // facereg evaluate: a registration against the simulator's truth -> TRE over fixed targets
 // inside the head, rotation and translation error. Prints and writes evaluation.json.
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -9,13 +10,14 @@
 #include "facereg/evaluate/evaluate.hpp"
 #include "facereg/skin/skin.hpp"
 #include "facereg/volume/read_volume.hpp"
+#include "rigid_json.hpp"
 
 namespace facereg::cli {
 
 namespace {
 
 struct EvaluateArgs {
-  std::string registration, truth, ct, out;
+  std::string registration, track, truth, ct, out;
 };
 
 nlohmann::json read_json(const std::string& path) {
@@ -30,22 +32,32 @@ nlohmann::json read_json(const std::string& path) {
   }
 }
 
-Rigid read_rigid(const nlohmann::json& j, const std::string& path) {
-  if (!j.contains("ct_to_camera")) throw InputError(path + ": no ct_to_camera");
-  const auto& m = j["ct_to_camera"];
-  if (!m.is_array() || m.size() != 4) throw InputError(path + ": ct_to_camera must be 4 rows of 4 numbers");
-  Rigid t = Rigid::Identity();
-  for (int r = 0; r < 4; ++r) {
-    if (!m[r].is_array() || m[r].size() != 4) throw InputError(path + ": ct_to_camera must be 4 rows of 4 numbers");
-    for (int c = 0; c < 4; ++c) {
-      if (!m[r][c].is_number()) throw InputError(path + ": ct_to_camera must be 4 rows of 4 numbers");
-      t.matrix()(r, c) = m[r][c].get<double>();
-    }
-  }
-  const Mat3 rot = t.linear();
-  if ((rot * rot.transpose() - Mat3::Identity()).norm() > 1e-4 || rot.determinant() < 0)
-    throw InputError(path + ": ct_to_camera is not a rigid transform");
+struct Targets {
+  TreTargetOptions options;
+  std::vector<Vec3> points;
+};
+
+Targets read_targets(const std::string& ct_path) {
+  const Volume ct = read_volume(ct_path);
+  Targets t;
+  t.options.iso_hu = static_cast<float>(auto_skin_iso_hu(ct));
+  t.points = tre_targets(ct, t.options);
+  if (t.points.empty()) throw InputError(ct_path + ": no voxel lies 25 mm inside the head");
   return t;
+}
+
+nlohmann::json targets_json(const Targets& t) {
+  return {{"count", t.points.size()},
+          {"erosion_mm", t.options.erosion_mm},
+          {"iso_hu", t.options.iso_hu},
+          {"seed", t.options.seed},
+          {"definition", "voxel centres of the head mask (HU > skin iso, cavities filled) eroded by 25 mm"}};
+}
+
+void write_json(const std::string& path, const nlohmann::json& j) {
+  std::ofstream f(path);
+  f << j.dump(2) << "\n";
+  if (!f) throw InputError(path + ": cannot write");
 }
 
 int run_evaluate(const EvaluateArgs& a) {
@@ -56,32 +68,84 @@ int run_evaluate(const EvaluateArgs& a) {
     throw Refusal("the registration failed (" + reg.value("reason", std::string("no reason given")) + "): nothing to evaluate");
   const Rigid t_est = read_rigid(reg, a.registration);
 
-  const Volume ct = read_volume(a.ct);
-  TreTargetOptions to;
-  to.iso_hu = static_cast<float>(auto_skin_iso_hu(ct));
-  const auto targets = tre_targets(ct, to);
-  if (targets.empty()) throw InputError(a.ct + ": no voxel lies 25 mm inside the head");
-  const TreStats s = compute_tre(targets, t_est, t_true);
+  const Targets targets = read_targets(a.ct);
+  const TreStats s = compute_tre(targets.points, t_est, t_true);
 
   nlohmann::json j;
   j["registration"] = a.registration;
   j["truth"] = a.truth;
   j["ct"] = a.ct;
-  j["targets"] = {{"count", s.targets},
-                  {"erosion_mm", to.erosion_mm},
-                  {"iso_hu", to.iso_hu},
-                  {"seed", to.seed},
-                  {"definition", "voxel centres of the head mask (HU > skin iso, cavities filled) eroded by 25 mm"}};
+  j["targets"] = targets_json(targets);
   j["tre_mm"] = {{"mean", s.mean_mm}, {"median", s.median_mm}, {"max", s.max_mm}};
   j["rotation_error_deg"] = s.rotation_error_deg;
   j["translation_error_mm"] = s.translation_error_mm;
   j["translation_note"] = "|T_est c - T_true c| at the targets' centroid c";
-  const std::string out = a.out.empty() ? (std::filesystem::path(a.registration).parent_path() / "evaluation.json").string() : a.out;
-  std::ofstream f(out);
-  f << j.dump(2) << "\n";
-  if (!f) throw InputError(out + ": cannot write");
+  write_json(a.out.empty() ? (std::filesystem::path(a.registration).parent_path() / "evaluation.json").string() : a.out, j);
   std::printf("TRE over %zu targets: mean %.3f mm, median %.3f mm, max %.3f mm; rotation error %.3f deg, translation error %.3f mm\n",
               s.targets, s.mean_mm, s.median_mm, s.max_mm, s.rotation_error_deg, s.translation_error_mm);
+  return 0;
+}
+
+// evaluate --track: every frame of a track.jsonl against the per-frame truth of simulate --motion.
+// An accepted frame of a swapped head has no TRE (another patient): it is counted as accepted_swapped.
+int run_evaluate_track(const EvaluateArgs& a) {
+  const nlohmann::json truth = read_json(a.truth);
+  if (!truth.contains("frames") || !truth["frames"].is_array())
+    throw InputError(a.truth + ": no per-frame truth (\"frames\": written by facereg simulate --motion)");
+  const auto& frames = truth["frames"];
+  std::ifstream in(a.track);
+  if (!in) throw InputError(a.track + ": cannot read");
+  const Targets targets = read_targets(a.ct);
+  nlohmann::json rows = nlohmann::json::array();
+  int lines = 0, accepted = 0, swapped_accepted = 0;
+  double max_tre = 0, sum_mean = 0;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (line.empty()) continue;
+    nlohmann::json f;
+    try {
+      f = nlohmann::json::parse(line);
+    } catch (const std::exception&) {
+      throw InputError(a.track + ": line " + std::to_string(n) + " is not valid JSON");
+    }
+    const int frame = f.value("frame", -1);
+    if (frame < 0 || frame >= static_cast<int>(frames.size()))
+      throw InputError(a.track + ": line " + std::to_string(n) + ": frame " + std::to_string(frame) + " has no truth in " + a.truth);
+    ++lines;
+    nlohmann::json row = {{"frame", frame}, {"status", f.value("status", "")}, {"path", f.value("path", "")}};
+    const nlohmann::json& t = frames[frame];
+    const bool swapped = t.value("head", "ct") != "ct";
+    if (f.value("status", "") == "ok") {
+      ++accepted;
+      if (swapped) {
+        ++swapped_accepted;
+        row["accepted_swapped_head"] = true;
+      } else {
+        const TreStats s = compute_tre(targets.points, read_rigid(f, a.track + " line " + std::to_string(n)),
+                                       read_rigid(t, a.truth + " frame " + std::to_string(frame)));
+        row["tre_mm"] = {{"mean", s.mean_mm}, {"max", s.max_mm}};
+        max_tre = std::max(max_tre, s.max_mm);
+        sum_mean += s.mean_mm;
+      }
+    }
+    rows.push_back(row);
+  }
+  const int scored = accepted - swapped_accepted;
+  nlohmann::json j;
+  j["track"] = a.track;
+  j["truth"] = a.truth;
+  j["ct"] = a.ct;
+  j["targets"] = targets_json(targets);
+  j["summary"] = {{"frames", lines},
+                  {"accepted", accepted},
+                  {"refused", lines - accepted},
+                  {"accepted_swapped_head", swapped_accepted},
+                  {"max_tre_mm", max_tre},
+                  {"mean_tre_mm", scored ? sum_mean / scored : 0.0}};
+  j["frames"] = rows;
+  write_json(a.out.empty() ? (std::filesystem::path(a.track).parent_path() / "track_evaluation.json").string() : a.out, j);
+  std::printf("%d frames: %d accepted (max TRE %.3f mm, mean of the frame means %.3f mm), %d refused, %d accepted of a swapped head\n",
+              lines, accepted, max_tre, scored ? sum_mean / scored : 0.0, lines - accepted, swapped_accepted);
   return 0;
 }
 
@@ -90,11 +154,21 @@ int run_evaluate(const EvaluateArgs& a) {
 void add_evaluate(CLI::App& app, Runner& run) {
   auto args = std::make_shared<EvaluateArgs>();
   auto* cmd = app.add_subcommand("evaluate", "TRE of a registration against the simulator's ground_truth.json");
-  cmd->add_option("--registration", args->registration, "registration.json of facereg register")->required();
+  auto* reg = cmd->add_option("--registration", args->registration, "registration.json of facereg register");
+  auto* track = cmd->add_option("--track", args->track, "track.jsonl of facereg track: TRE per frame (truth of simulate --motion)");
+  reg->excludes(track);
   cmd->add_option("--truth", args->truth, "ground_truth.json of facereg simulate")->required();
   cmd->add_option("--ct", args->ct, "The CT the targets are drawn from")->required();
-  cmd->add_option("--out", args->out, "Output JSON (default: evaluation.json beside the registration)");
-  cmd->callback([&run, args] { run = [args] { return guarded("evaluate", [args] { return run_evaluate(*args); }); }; });
+  cmd->add_option("--out", args->out,
+                  "Output JSON (default: evaluation.json beside the registration, track_evaluation.json beside the track)");
+  cmd->callback([&run, args] {
+    run = [args] {
+      return guarded("evaluate", [args] {
+        if (args->registration.empty() && args->track.empty()) throw InputError("one of --registration or --track is required");
+        return args->track.empty() ? run_evaluate(*args) : run_evaluate_track(*args);
+      });
+    };
+  });
 }
 
 }  // namespace facereg::cli

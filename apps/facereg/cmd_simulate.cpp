@@ -8,9 +8,11 @@
 #include "facereg/capture/capture.hpp"
 #include "facereg/core/error.hpp"
 #include "facereg/simulate/bag_sim.hpp"
+#include "facereg/simulate/motion.hpp"
 #include "facereg/simulate/simulate.hpp"
 #include "facereg/skin/skin.hpp"
 #include "facereg/volume/read_volume.hpp"
+#include "rigid_json.hpp"
 
 namespace facereg::cli {
 namespace {
@@ -23,13 +25,50 @@ struct SimulateArgs {
   SimulateOptions options;
   std::string bag;  // simulate --bag: a RealSense recording instead of the folder (bag_sim.hpp)
   BagSimOptions bag_options;
+  std::string motion;   // --motion SPEC: every frame at its own pose (motion.hpp); empty = the same pose
+  std::string swap_ct;  // the head seen from the motion's swap frame on
 };
 
-nlohmann::json rigid_json(const Rigid& t) {
-  nlohmann::json rows = nlohmann::json::array();
-  const Mat4 m = t.matrix();
-  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
-  return rows;
+// The skin the camera sees of a CT / MR file (and what its skin extraction found).
+Mesh read_skin(const std::string& path, nlohmann::json* skin_json) {
+  progress("simulate", "reading " + path);
+  VolumeReadInfo vinfo;
+  const Volume volume = read_volume(path, {}, &vinfo);
+  progress("simulate", "extracting the skin");
+  SkinInfo sinfo;
+  Mesh skin = extract_skin(volume, {}, &sinfo);
+  *skin_json = {{"level", sinfo.iso_hu},
+                {"units", sinfo.hounsfield ? "HU" : "volume units (not HU)"},
+                {"modality", head_modality(vinfo.modality, sinfo)},
+                {"vertices", sinfo.vertices},
+                {"triangles", sinfo.triangles}};
+  return skin;
+}
+
+nlohmann::json jumps_json(const MotionSpec& m) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& jump : m.jumps) out.push_back({{"frame", jump.frame}, {"mm", jump.mm}, {"deg", jump.deg}});
+  return out;
+}
+
+// Renders a moving head frame by frame into the folder (or the bag): the per-frame truths.
+nlohmann::json simulate_motion(const SimulateArgs& a, const Mesh& skin, const Mesh* other, const MotionSpec& m, Simulation& sim) {
+  const SimulateOptions& o = a.options;
+  if (a.bag.empty()) {
+    sim.scene = render_scene(skin, o);  // the unmoved scene: camera, occluder layout
+    for (int f = 0; f < o.frames; ++f) write_capture(a.out, simulate_moving_frame(skin, other, o, m, f).capture, f);
+  } else {
+    sim = write_simulated_bag(a.bag, skin, o, a.bag_options, &m, other);
+  }
+  nlohmann::json frames = nlohmann::json::array();
+  for (int f = 0; f < o.frames; ++f) {
+    const bool swapped = m.swap_frame >= 0 && f >= m.swap_frame;
+    frames.push_back({{"frame", f},
+                      {"time_s", f / m.fps},
+                      {"head", swapped ? "swap" : "ct"},
+                      {"ct_to_camera", rigid_json(moving_pose(swapped ? *other : skin, o, m, f))}});
+  }
+  return frames;
 }
 
 nlohmann::json vec_json(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
@@ -90,30 +129,32 @@ int run_simulate(SimulateArgs& a) {
   a.options.drape = parse_drape_edge(a.drape, "--drape");
   const auto t0 = std::chrono::steady_clock::now();
   validate(a.options);
+  const MotionSpec motion = parse_motion_spec(a.motion);
+  if (motion.swap_frame >= 0 && a.swap_ct.empty())
+    throw InputError("--motion swap=" + std::to_string(motion.swap_frame) + " needs --swap-ct (the other head)");
+  if (motion.swap_frame < 0 && !a.swap_ct.empty()) throw InputError("--swap-ct needs swap=FRAME in --motion");
   Mesh skin;
   nlohmann::json skin_json;
   if (a.flat_target) {
     skin = flat_target_mesh();
   } else {
     if (a.ct.empty()) throw InputError("--ct is required (or --flat-target)");
-    progress("simulate", "reading " + a.ct);
-    VolumeReadInfo vinfo;
-    const Volume volume = read_volume(a.ct, {}, &vinfo);
-    progress("simulate", "extracting the skin");
-    SkinInfo sinfo;
-    skin = extract_skin(volume, {}, &sinfo);
-    skin_json = {{"level", sinfo.iso_hu},
-                 {"units", sinfo.hounsfield ? "HU" : "volume units (not HU)"},
-                 {"modality", head_modality(vinfo.modality, sinfo)},
-                 {"vertices", sinfo.vertices},
-                 {"triangles", sinfo.triangles}};
+    skin = read_skin(a.ct, &skin_json);
   }
+  Mesh other;
+  nlohmann::json other_json;
+  if (motion.swap_frame >= 0) other = read_skin(a.swap_ct, &other_json);
   progress("simulate", "rendering " + std::to_string(a.options.frames) + " frame(s)");
-  const Simulation sim = a.bag.empty() ? simulate(skin, a.options) : write_simulated_bag(a.bag, skin, a.options, a.bag_options);
-  if (a.bag.empty())
-    for (int f = 0; f < static_cast<int>(sim.frames.size()); ++f) write_capture(a.out, sim.frames[f], f);
-  else
-    std::filesystem::create_directories(a.out);  // for ground_truth.json: the frames are in the bag
+  Simulation sim;
+  nlohmann::json motion_frames;
+  if (!a.motion.empty()) {
+    motion_frames = simulate_motion(a, skin, motion.swap_frame >= 0 ? &other : nullptr, motion, sim);
+  } else {
+    sim = a.bag.empty() ? simulate(skin, a.options) : write_simulated_bag(a.bag, skin, a.options, a.bag_options);
+    if (a.bag.empty())
+      for (int f = 0; f < static_cast<int>(sim.frames.size()); ++f) write_capture(a.out, sim.frames[f], f);
+  }
+  std::filesystem::create_directories(a.out);  // for ground_truth.json when the frames are in the bag
 
   const SimulateOptions& o = a.options;
   const PinholeCamera& cam = sim.scene.camera;
@@ -164,6 +205,20 @@ int run_simulate(SimulateArgs& a) {
   j["background_z_mm"] = sim.scene.background_z_mm;
   j["depth_rms_at_distance_mm"] = d415_depth_rms_mm(o.distance_mm, o);
   if (!skin_json.is_null()) j["skin"] = skin_json;
+  if (!motion_frames.is_null()) {  // simulate --motion: the truth per frame; ct_to_camera above is frame 0's
+    j["ct_to_camera"] = motion_frames[0]["ct_to_camera"];
+    j["frames"] = motion_frames;
+    j["motion"] = {{"spec", a.motion},
+                   {"fps", motion.fps},
+                   {"drift_mm_per_s", motion.drift_mm_per_s},
+                   {"drift_deg_per_s", motion.drift_deg_per_s},
+                   {"breathing_mm", motion.breathing_mm},
+                   {"breathing_hz", motion.breathing_hz},
+                   {"jumps", jumps_json(motion)},
+                   {"swap_frame", motion.swap_frame},
+                   {"swap_ct", a.swap_ct}};
+    if (!other_json.is_null()) j["swap_skin"] = other_json;
+  }
   if (!a.bag.empty()) {  // the truth is the colour camera's; the depth imager sits at depth_to_color^-1
     const Mat4 d2c = a.bag_options.depth_to_color.matrix();
     j["bag"] = {{"path", a.bag},
@@ -216,7 +271,11 @@ void add_simulate(CLI::App& app, Runner& run) {
   cmd->add_flag("--headrest", o.headrest, "Add headrest / pin-clamp bars at the sides of the head");
   cmd->add_option("--noise-texture", o.noise_texture, "The noise sigma varies smoothly across the image within 1 +- this (0..0.9)")
       ->capture_default_str();
-  cmd->add_option("--frames", o.frames, "Frames with independent noise, same pose")->capture_default_str();
+  cmd->add_option("--frames", o.frames, "Frames with independent noise (same pose unless --motion)")->capture_default_str();
+  cmd->add_option("--motion", args->motion,
+                  "Move the head over the frames: drift=MM_PER_S,DEG_PER_S;breathing=MM,HZ;jump=FRAME[,MM,DEG];swap=FRAME;fps=F "
+                  "(docs/tracking.md)");
+  cmd->add_option("--swap-ct", args->swap_ct, "With --motion swap=FRAME: the other head's CT/MR, seen from that frame on");
   cmd->add_option("--dropout", o.dropout, "Fraction of pixels randomly without depth")->capture_default_str();
   cmd->add_option("--skin-offset", o.skin_offset_mm, "The camera's skin lies this far outside the CT iso-surface, mm")
       ->capture_default_str();

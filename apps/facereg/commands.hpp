@@ -18,6 +18,7 @@ void add_evaluate(CLI::App& app, Runner& run);
 void add_bench(CLI::App& app, Runner& run);
 void add_convert(CLI::App& app, Runner& run);
 void add_report(CLI::App& app, Runner& run);
+void add_track(CLI::App& app, Runner& run);
 
 // Runs `body`, mapping facereg::InputError -> 2 and facereg::Refusal -> 3, each reported as
 // one line "facereg <command>: <message>" on stderr. Any other exception is a bug but still

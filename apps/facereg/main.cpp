@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   facereg::cli::add_bench(app, run);
   facereg::cli::add_convert(app, run);
   facereg::cli::add_report(app, run);
+  facereg::cli::add_track(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -35,15 +35,19 @@ void clear_navigation_outputs(const std::string& out) { remove_slicer_files(out)
 
 void write_navigation_outputs(const Registration& r, const std::string& out) { write_slicer_files(r.ct_to_camera, r.face_points, out); }
 
+void send_result(IgtlSender& sender, const std::string& device, bool ok, const Rigid& ct_to_camera, const std::string& why) {
+  if (ok)
+    sender.send_transform(device, lps_to_ras(ct_to_camera.matrix()));
+  else
+    sender.send_status(device, "RegistrationRefused", why);
+}
+
 void send_to_navigation(const NavigationArgs& args, const Registration& r, const std::string& written) {
   if (args.igtl.empty()) return;
   const IgtlEndpoint to = parse_igtl_endpoint(args.igtl);
   try {
     IgtlSender sender(to);
-    if (r.ok)
-      sender.send_transform(args.igtl_name, lps_to_ras(r.ct_to_camera.matrix()));
-    else
-      sender.send_status(args.igtl_name, "RegistrationRefused", r.stage + ": " + r.reason);
+    send_result(sender, args.igtl_name, r.ok, r.ct_to_camera, r.stage + ": " + r.reason);
   } catch (const InputError& e) {
     throw InputError(std::string(e.what()) + "; " + written);
   }

@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include "facereg/navigation/igtl_sender.hpp"
 #include "facereg/pipeline/register.hpp"
 
 namespace facereg::cli {
@@ -23,6 +24,11 @@ void clear_navigation_outputs(const std::string& out);
 
 // After an accepted registration: camera_model_to_ct.tfm, ct_volume_to_camera.tfm, camera_face.vtk.
 void write_navigation_outputs(const Registration& r, const std::string& out);
+
+// One result on an open connection (register once, track per frame): a TRANSFORM named
+// `device` carrying the RAS form of ct_to_camera when `ok`, else a STATUS "RegistrationRefused"
+// with `why` and no transform. Throws InputError when the connection is lost.
+void send_result(IgtlSender& sender, const std::string& device, bool ok, const Rigid& ct_to_camera, const std::string& why);
 
 // With --igtl: a TRANSFORM (the RAS form of ct_to_camera) when r.ok, else a STATUS with the
 // reason and no transform. A connection refused or lost throws InputError (exit 2) naming the

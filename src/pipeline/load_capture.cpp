@@ -1,27 +1,42 @@
 // A capture path: folder or .bag, one frame or several fused.
 #include "facereg/pipeline/load_capture.hpp"
 
-#include <memory>
-
 #include "facereg/capture/bag.hpp"
 #include "facereg/core/error.hpp"
 #include "facereg/pipeline/register.hpp"
 
 namespace facereg {
 
+CaptureFrames::CaptureFrames(const std::string& path, double folder_fps)
+    : path_(path), kind_(is_bag_path(path) ? "bag" : "folder"), folder_fps_(folder_fps) {
+  if (kind_ == "bag") bag_ = std::make_unique<BagReader>(path);
+  frames_ = bag_ ? bag_->frames() : count_frames(path);
+}
+
+CaptureFrames::~CaptureFrames() = default;
+
+Capture CaptureFrames::read(int frame) const { return bag_ ? bag_->read(frame) : read_capture(path_, frame); }
+
+double CaptureFrames::stamp_s(int frame) const {
+  if (bag_) {
+    const auto& t = bag_->info().depth_times_s;
+    if (frame >= 0 && frame < static_cast<int>(t.size())) return t[frame];
+  }
+  return frame / folder_fps_;
+}
+
 LoadedCapture load_capture(const std::string& path, int frame, int frames) {
+  const CaptureFrames source(path);
   LoadedCapture out;
-  out.kind = is_bag_path(path) ? "bag" : "folder";
-  std::unique_ptr<BagReader> bag;
-  if (out.kind == "bag") bag = std::make_unique<BagReader>(path);
-  out.frames_available = bag ? bag->frames() : count_frames(path);
+  out.kind = source.kind();
+  out.frames_available = source.frames();
   out.first_frame = frame;
   out.frames_fused = frames > 0 ? frames : 1;
   if (frame < 0 || frame + out.frames_fused > out.frames_available)
     throw InputError(path + ": frames " + std::to_string(frame) + ".." + std::to_string(frame + out.frames_fused - 1) +
                      " requested but the capture holds " + std::to_string(out.frames_available));
   std::vector<Capture> read;
-  for (int f = frame; f < frame + out.frames_fused; ++f) read.push_back(bag ? bag->read(f) : read_capture(path, f));
+  for (int f = frame; f < frame + out.frames_fused; ++f) read.push_back(source.read(f));
   out.capture = fuse_frames(read);
   return out;
 }

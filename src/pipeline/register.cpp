@@ -112,6 +112,19 @@ CtModel load_ct_model(const std::string& dir, const CtModelOptions& o) {
   return m;
 }
 
+FaceCrop crop_face(const CtModel& model, const std::vector<Vec3>& points, const Rigid& ct_to_camera, size_t max_points) {
+  const Rigid cam_to_ct = ct_to_camera.inverse();
+  FaceCrop crop;
+  for (const Vec3& p : points)
+    if (model.region.contains(cam_to_ct * p)) crop.points.push_back(p);
+  crop.points = evenly_spaced(crop.points, max_points);
+  std::vector<double> z;
+  z.reserve(crop.points.size());
+  for (const auto& p : crop.points) z.push_back(p.z());
+  crop.median_z_mm = median(std::move(z));
+  return crop;
+}
+
 Capture fuse_frames(const std::vector<Capture>& frames) {
   if (frames.empty()) throw std::invalid_argument("fuse_frames: no frames");
   Capture out = frames.front();
@@ -146,15 +159,9 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
   };
   // 3. Face points: every valid pixel whose coarse-mapped position lies in the CT face region.
   auto t = Clock::now();
-  const Rigid cam_to_ct0 = reg.coarse.ct_to_camera.inverse();
-  std::vector<Vec3> face;
-  for (const Vec3& p : points)
-    if (model.region.contains(cam_to_ct0 * p)) face.push_back(p);
-  face = evenly_spaced(face, o.max_face_points);  // fine-stage time
-  reg.face_points = face;
-  std::vector<double> z;
-  for (const auto& p : face) z.push_back(p.z());
-  const double median_z = median(z);
+  const FaceCrop crop = crop_face(model, points, reg.coarse.ct_to_camera, o.max_face_points);
+  const std::vector<Vec3>& face = reg.face_points = crop.points;
+  const double median_z = crop.median_z_mm;
   reg.timing.crop_s = since(t);
   if (face.size() < o.verdict.min_face_points)
     return refuse("fine", "only " + std::to_string(face.size()) + " depth points in the face region (need " +

@@ -25,17 +25,26 @@ PinholeCamera simulated_depth_camera(const SimulateOptions& options, const BagSi
   return cam;
 }
 
-BagSimulation simulate_bag(const Mesh& skin, const SimulateOptions& options, const BagSimOptions& b) {
+BagSimulation simulate_bag(const Mesh& skin, const SimulateOptions& options, const BagSimOptions& b, const MotionSpec* motion,
+                           const Mesh* other_skin) {
   if (b.depth_width < 16 || b.depth_height < 16 || b.depth_width > 4096 || b.depth_height > 4096 || !(b.depth_fx >= 0))
     throw InputError("simulate: the depth camera needs 16..4096 px and fx >= 0");
   BagSimulation out;
-  out.color = simulate(skin, options);
-
   SimulateOptions depth_view = options;
   depth_view.render_other_view = true;
   const PinholeCamera cam = depth_view.view_camera = simulated_depth_camera(options, b);
   depth_view.color_to_view = b.depth_to_color.inverse();
-  const Simulation depth = simulate(skin, depth_view);
+  Simulation depth;
+  if (motion) {  // each frame at its own pose, both views
+    out.color.scene = render_scene(skin, options);
+    for (int f = 0; f < options.frames; ++f) {
+      out.color.frames.push_back(simulate_moving_frame(skin, other_skin, options, *motion, f).capture);
+      depth.frames.push_back(simulate_moving_frame(skin, other_skin, depth_view, *motion, f).capture);
+    }
+  } else {
+    out.color = simulate(skin, options);
+    depth = simulate(skin, depth_view);
+  }
 
   BagRecording& rec = out.recording;
   rec.depth_camera.pinhole = cam;
@@ -48,13 +57,14 @@ BagSimulation simulate_bag(const Mesh& skin, const SimulateOptions& options, con
   for (size_t f = 0; f < out.color.frames.size(); ++f) {
     rec.depth.push_back(depth.frames[f].depth);
     rec.color.push_back(out.color.frames[f].color);
-    rec.times_s.push_back(0.1 + static_cast<double>(f) / 30.0);  // 30 fps
+    rec.times_s.push_back(0.1 + static_cast<double>(f) / (motion ? motion->fps : 30.0));  // the D415's 30 fps by default
   }
   return out;
 }
 
-Simulation write_simulated_bag(const std::string& path, const Mesh& skin, const SimulateOptions& options, const BagSimOptions& bag) {
-  BagSimulation sim = simulate_bag(skin, options, bag);
+Simulation write_simulated_bag(const std::string& path, const Mesh& skin, const SimulateOptions& options, const BagSimOptions& bag,
+                               const MotionSpec* motion, const Mesh* other_skin) {
+  BagSimulation sim = simulate_bag(skin, options, bag, motion, other_skin);
   write_bag(path, sim.recording);
   return std::move(sim.color);
 }

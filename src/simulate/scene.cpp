@@ -78,6 +78,7 @@ SimulatedScene render_scene(const Mesh& skin, const SimulateOptions& o) {
   if (o.fx > 0) s.camera.fx = o.fx;
   if (o.fy > 0) s.camera.fy = o.fy;
   s.pose = simulated_pose(skin, o);
+  s.pose.ct_to_camera = o.head_motion * s.pose.ct_to_camera;
   if (o.render_other_view) {  // the depth imager of simulate --bag: same head pose, its own camera
     s.camera = o.view_camera;
     s.pose.ct_to_camera = o.color_to_view * s.pose.ct_to_camera;

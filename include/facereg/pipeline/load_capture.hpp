@@ -2,11 +2,36 @@
 // .bag, one frame or N consecutive frames fused (fuse_frames). The one place that decides.
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include "facereg/capture/capture.hpp"
 
 namespace facereg {
+
+class BagReader;
+
+// The frames of a capture path, read one at a time (a bag stays open; nothing is preloaded).
+// Throws InputError naming the path when it is unreadable.
+class CaptureFrames {
+ public:
+  // `folder_fps`: a capture folder has no time stamps; frame f is at f / folder_fps.
+  explicit CaptureFrames(const std::string& path, double folder_fps = 30.0);
+  ~CaptureFrames();
+  CaptureFrames(const CaptureFrames&) = delete;
+  CaptureFrames& operator=(const CaptureFrames&) = delete;
+
+  const std::string& kind() const { return kind_; }  // "folder" or "bag"
+  int frames() const { return frames_; }             // depth frames
+  Capture read(int frame) const;                     // 0-based
+  double stamp_s(int frame) const;                   // the bag's depth header stamp, or frame / folder_fps
+
+ private:
+  std::string path_, kind_;
+  double folder_fps_ = 30.0;
+  int frames_ = 0;
+  std::unique_ptr<BagReader> bag_;
+};
 
 struct LoadedCapture {
   Capture capture;           // the frame, or the fused frames

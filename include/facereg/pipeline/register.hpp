@@ -56,6 +56,15 @@ CtModel prepare_ct_model(const std::string& ct_path, const FaceDetector& detecto
 // (modality, level and model sigma from ct_face.json when it has them).
 CtModel load_ct_model(const std::string& ct_face_dir, const CtModelOptions& options = {});
 
+// The face points fine registers: those of `points` (camera mm) whose position under
+// `ct_to_camera`^-1 lies in the CT face region, at most `max_points` of them evenly spaced in
+// their order (fine-stage time), and their median depth (the noise model's z).
+struct FaceCrop {
+  std::vector<Vec3> points;
+  double median_z_mm = 0;
+};
+FaceCrop crop_face(const CtModel& model, const std::vector<Vec3>& points, const Rigid& ct_to_camera, size_t max_points);
+
 // Per-pixel median of the valid depths of `frames` (same camera); a pixel valid in fewer than
 // half the frames is dropped (flicker at edges). Colour from the first frame.
 Capture fuse_frames(const std::vector<Capture>& frames);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "facereg/capture/bag.hpp"
+#include "facereg/simulate/motion.hpp"
 #include "facereg/simulate/simulate.hpp"
 
 namespace facereg {
@@ -25,9 +26,13 @@ struct BagSimulation {
 // The depth imager's pinhole for these options.
 PinholeCamera simulated_depth_camera(const SimulateOptions& options, const BagSimOptions& bag);
 
-// Throws InputError (as simulate) when the face leaves either view.
-BagSimulation simulate_bag(const Mesh& skin, const SimulateOptions& options, const BagSimOptions& bag = {});
+// Throws InputError (as simulate) when the face leaves either view. With `motion` (motion.hpp)
+// every frame is rendered at its own pose (`other_skin`: the head from motion->swap_frame on);
+// the colour simulation then holds the unmoved scene and no frames (the truths: moving_pose).
+BagSimulation simulate_bag(const Mesh& skin, const SimulateOptions& options, const BagSimOptions& bag = {},
+                           const MotionSpec* motion = nullptr, const Mesh* other_skin = nullptr);
 // simulate_bag + write_bag to `path`; returns the colour camera's simulation (the truth).
-Simulation write_simulated_bag(const std::string& path, const Mesh& skin, const SimulateOptions& options, const BagSimOptions& bag = {});
+Simulation write_simulated_bag(const std::string& path, const Mesh& skin, const SimulateOptions& options, const BagSimOptions& bag = {},
+                               const MotionSpec* motion = nullptr, const Mesh* other_skin = nullptr);
 
 }  // namespace facereg

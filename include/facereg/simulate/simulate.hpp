@@ -70,6 +70,11 @@ struct SimulateOptions {
   double background_gap_mm = 30.0;    // drape plane this far behind the farthest skin point
   double color_noise_dn = 2.0;        // colour sensor noise, 8-bit DN RMS
 
+  // The head moved in the camera frame after the pose above (simulate --motion, motion.hpp):
+  // ct_to_camera = head_motion * the pose of yaw/pitch/roll/distance. The drape plane behind the
+  // head stays where the unmoved pose puts it (the table does not move with the head).
+  Rigid head_motion = Rigid::Identity();
+
   // Render from another camera than the colour one (simulate --bag: the depth imager), placed
   // by colour -> view; the pose and so the truth stay the colour camera's (bag_sim.hpp).
   bool render_other_view = false;
