@@ -77,8 +77,13 @@ TEST(BagReal, MatchesAnIndependentReading) {
   EXPECT_EQ(median(valid), ref["first_depth_median"].get<double>());
 }
 
-// The raw depth pixels whose centres land in the colour image, as colour-frame z (mm).
-std::vector<double> raw_depth_in_colour_view(const BagInfo& i, const Image<uint16_t>& raw) {
+// The raw depth pixels whose centres land in the colour image, as colour-frame z (mm). With
+// `seen_in` (the aligned capture), only those the colour camera itself sees: the aligned depth at
+// the colour pixel their centre lands on is on their surface (the alignment's same-surface rule).
+// The others are hidden from the colour camera behind nearer objects (the 14 mm baseline's
+// parallax) and can have no colour pixel in any correct alignment: a candidate cause of the
+// median gap below, ruled out.
+std::vector<double> raw_depth_in_colour_view(const BagInfo& i, const Image<uint16_t>& raw, const Capture* seen_in = nullptr) {
   std::vector<double> z;
   const PinholeCamera& c = i.color_camera.pinhole;
   for (int y = 0; y < raw.height; ++y)
@@ -86,26 +91,14 @@ std::vector<double> raw_depth_in_colour_view(const BagInfo& i, const Image<uint1
       if (!raw(x, y)) continue;
       const Vec3 p = i.depth_to_color * (i.depth_camera.ray(x, y) * raw(x, y) * i.depth_units * 1000.0);
       const Eigen::Vector2d px = i.color_camera.project(p);
-      if (px.x() >= -0.5 && px.y() >= -0.5 && px.x() < c.width - 0.5 && px.y() < c.height - 0.5) z.push_back(p.z());
-    }
-  return z;
-}
-
-// Of those, the ones the colour camera itself sees: the aligned depth at the colour pixel their
-// centre lands on is on their surface (within the alignment's same-surface rule). The rest are
-// hidden from the colour camera behind nearer objects (the 14 mm baseline's parallax) and can
-// have no colour pixel in any correct alignment: a candidate cause of the median gap, ruled out.
-std::vector<double> raw_depth_seen_by_colour(const BagInfo& i, const Image<uint16_t>& raw, const Capture& aligned) {
-  std::vector<double> z;
-  const PinholeCamera& c = i.color_camera.pinhole;
-  for (int y = 0; y < raw.height; ++y)
-    for (int x = 0; x < raw.width; ++x) {
-      if (!raw(x, y)) continue;
-      const Vec3 p = i.depth_to_color * (i.depth_camera.ray(x, y) * raw(x, y) * i.depth_units * 1000.0);
-      const Eigen::Vector2d px = i.color_camera.project(p);
-      const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
-      if (u < 0 || v < 0 || u >= c.width || v >= c.height || !aligned.depth(u, v)) continue;
-      if (std::abs(aligned.depth_mm(u, v) - p.z()) <= std::max(8.0, 0.02 * p.z())) z.push_back(p.z());
+      if (!(px.x() >= -0.5 && px.y() >= -0.5 && px.x() < c.width - 0.5 && px.y() < c.height - 0.5)) continue;
+      if (seen_in) {
+        const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+        if (!seen_in->depth.contains(u, v) || !seen_in->depth(u, v) ||
+            std::abs(seen_in->depth_mm(u, v) - p.z()) > std::max(8.0, 0.02 * p.z()))
+          continue;
+      }
+      z.push_back(p.z());
     }
   return z;
 }
@@ -129,7 +122,7 @@ TEST(BagReal, AlignedDepthKeepsTheRawDepth) {
       return v;
     }());
     const double raw_in_view = median(raw_depth_in_colour_view(i, raw));
-    const double raw_seen = median(raw_depth_seen_by_colour(i, raw, cap));
+    const double raw_seen = median(raw_depth_in_colour_view(i, raw, &cap));
     // The colour camera sees the middle of the wider depth view (fx 613 vs 390 px), from 14 mm
     // away: its median is compared with the median of the depth pixels inside its view, not of
     // all of them (measured, frames 0 / 1: aligned 1543 / 1545 mm, raw in view 1576 / 1578 mm,

@@ -8,26 +8,13 @@
 #include "facereg/face/ct_face.hpp"
 #include "facereg/pipeline/register.hpp"
 #include "facereg/simulate/simulate.hpp"
+#include "model_fixture.hpp"
 #include "reg_fixture.hpp"
 
 namespace facereg {
 namespace {
 
-struct Shared {
-  FaceDetector detector;
-  CtModel model;
-};
-
-const Shared& shared() {
-  static const Shared* s = [] {
-    auto* r = new Shared;
-    const auto& ct = test::prepared_ct();
-    const CtFace face = find_ct_face(ct.skin, r->detector);
-    r->model = make_ct_model(ct.skin, face.landmarks);
-    return r;
-  }();
-  return *s;
-}
+const test::SampleModel& shared() { return test::sample_model(); }
 
 struct Pose {
   double yaw, pitch, distance, depth_scale;

@@ -8,30 +8,15 @@
 
 #include "facereg/core/error.hpp"
 #include "facereg/evaluate/evaluate.hpp"
-#include "facereg/face/ct_face.hpp"
 #include "facereg/simulate/motion.hpp"
 #include "facereg/track/track.hpp"
+#include "model_fixture.hpp"
 #include "reg_fixture.hpp"
-#include "register_cli_fixture.hpp"
-#include "test_support.hpp"
 
 namespace facereg {
 namespace {
 
-struct Shared {
-  FaceDetector detector;
-  CtModel model;
-};
-
-const Shared& shared() {
-  static const Shared* s = [] {
-    auto* r = new Shared;
-    const auto& ct = test::prepared_ct();
-    r->model = make_ct_model(ct.skin, find_ct_face(ct.skin, r->detector).landmarks);
-    return r;
-  }();
-  return *s;
-}
+const test::SampleModel& shared() { return test::sample_model(); }
 
 struct Scored {
   TrackFrame result;
