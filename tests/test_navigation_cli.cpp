@@ -18,7 +18,9 @@
 #include <sstream>
 #include <thread>
 
+#include "facereg/capture/capture.hpp"
 #include "facereg/navigation/slicer_files.hpp"
+#include "facereg/simulate/motion.hpp"
 #include "itk_transform_reader.hpp"
 #include "reg_fixture.hpp"
 #include "register_cli_fixture.hpp"
@@ -198,6 +200,27 @@ TEST(NavigationCli, RefusedRegistrationReachesTheExampleReceiverAsStatusAndLeave
   EXPECT_NE(said.find(j["reason"].get<std::string>()), std::string::npos) << said;
   EXPECT_EQ(said.find("TRANSFORM"), std::string::npos) << said;
   EXPECT_EQ(receiver.out().find("============="), std::string::npos) << receiver.out();
+}
+
+// track --igtl: one connection for the whole run, one TRANSFORM per accepted frame.
+TEST(NavigationCli, TrackSendsOneTransformPerFrameOverOneConnection) {
+  const std::string cap = test::scratch_dir("nav_cli_track");
+  SimulateOptions so;
+  so.seed = 8;
+  const MotionSpec motion = parse_motion_spec("drift=3,2");
+  for (int f = 0; f < 3; ++f) write_capture(cap, simulate_moving_frame(test::prepared_ct().skin, nullptr, so, motion, f).capture, f);
+  const std::string out = test::scratch_dir("nav_cli_track_out");
+  ExampleReceiver receiver("nav_cli_receiver_track");
+  const auto r = test::run_cli("track --ct-model " + test::ct_model_dir() + " --capture " + cap + " --out " + out +
+                               " --igtl 127.0.0.1:" + std::to_string(receiver.port()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto count = [](const std::string& text, const std::string& what) {
+    int n = 0;
+    for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_TRUE(ExampleReceiver::wait_until([&] { return count(receiver.err(), "Receiving TRANSFORM data type.") == 3; })) << receiver.err();
+  EXPECT_EQ(count(receiver.err(), "STATUS"), 0) << receiver.err();
 }
 
 }  // namespace
