@@ -58,7 +58,8 @@ void BM_RegisterTurnedCapture(benchmark::State& state) {
 BENCHMARK(BM_RegisterTurnedCapture)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Intubated: /0 frontal at 500 mm (the landmark path), /1 turned 40 deg, pitch -10, 650 mm (no
-// face found: the occluders removed, then the surface search).
+// face found: the occluders removed, then the surface search), /2 turned 55 deg at 500 mm (the
+// search path; its starts used to land on the tube's hose), /3 as /2 at 2x the D415 noise.
 void BM_RegisterOccludedCapture(benchmark::State& state) {
   const Sample& s = sample();
   SimulateOptions so;
@@ -68,6 +69,10 @@ void BM_RegisterOccludedCapture(benchmark::State& state) {
     so.yaw_deg = 40;
     so.pitch_deg = -10;
     so.distance_mm = 650;
+  } else if (state.range(0) >= 2) {
+    so.yaw_deg = 55;
+    so.distance_mm = 500;
+    so.noise = state.range(0) == 3 ? 2.0 : 1.0;
   }
   const Capture cap = simulate(s.skin, so).frames.front();
   bool ok = false;
@@ -81,7 +86,7 @@ void BM_RegisterOccludedCapture(benchmark::State& state) {
   state.counters["ok"] = ok;
   state.SetLabel(path);
 }
-BENCHMARK(BM_RegisterOccludedCapture)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RegisterOccludedCapture)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace facereg::benchdata

@@ -275,6 +275,52 @@ TEST(Register, IntubatedCapturesRegister) {
   EXPECT_FALSE(r.ok);
 }
 
+// The surface-search path where it used to fail (issue 8): far-turned intubated faces (the tube
+// and its hose came nearer the camera than the face and placed every start on them; the starts
+// now go to the capture's fronts once things narrower than a tube are opened away) and 2x the
+// D415 noise (refused outright by a guard before; now the verdict's precision rule judges the fit
+// from the capture's measured noise). The intubated ones register with max TRE < 1 mm (the one at
+// 2x too). The last, 2x at 550 mm with no tube, is pinned down less (predicted standard error
+// ~0.7 mm inside the head): the verdict vouches for < 2 mm there, not for < 1 mm, so that is what
+// is asserted. (Far-turned different heads: FarTurnedHeadsRegisterBySurfaceSearch.)
+TEST(Register, FarTurnedIntubatedAndNoisyFacesOnTheSearchPath) {
+  const auto& s = shared();
+  const auto& ct = test::prepared_ct();
+  struct Case {
+    Pose pose;
+    double noise;
+    TubeSide side;
+    bool must_register;
+    double max_tre_mm;  // when accepted
+  };
+  const Case cases[] = {
+      {{55, 0, 500, 0.001, true}, 1, TubeSide::kChest, true, 1.0},
+      {{-50, -10, 450, 0.001, true}, 2, TubeSide::kChest, true, 1.0},
+      {{-60, 10, 550, 0.001, true}, 1, TubeSide::kLeft, true, 1.0},
+      {{50, 0, 550, 0.001, false}, 2, TubeSide::kChest, false, 2.0},
+  };
+  for (const Case& c : cases) {
+    SimulateOptions so = options_for(c.pose, 41);
+    so.noise = c.noise;
+    so.tube_side = c.side;
+    const Simulation sim = simulate(ct.skin, so);
+    const Registration r = register_capture(s.model, sim.frames[0], s.detector);
+    const TreStats tre = compute_tre(ct.tre_targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
+    std::printf("%s noise %.0fx tube %s: path %s, search score %.2f, TRE max %.2f mm, predicted spread %.2f mm\n", describe(c.pose).c_str(),
+                c.noise, to_string(c.side), r.camera_landmarks.path.c_str(), r.search.score, tre.max_mm, r.evidence.predicted_spread_mm);
+    print(r);
+    EXPECT_EQ(r.camera_landmarks.path, "surface_search") << describe(c.pose);
+    if (c.must_register) {
+      EXPECT_TRUE(r.ok) << describe(c.pose) << ": " << r.reason;
+    }
+    if (r.ok) {
+      EXPECT_LT(tre.max_mm, c.max_tre_mm) << describe(c.pose);
+    } else {
+      EXPECT_FALSE(r.reason.empty());
+    }
+  }
+}
+
 // The depth path: a blank colour frame (no light) still registers, from the depth surface.
 TEST(Register, BlankColourFallsBackToTheDepthSurface) {
   const auto& s = shared();

@@ -86,8 +86,8 @@ window.addEventListener('load', function () {
   return nlohmann::json::parse(text);
 }
 
-const std::vector<std::string> kRules = {"face_points",  "converged", "fine_vs_coarse", "inliers", "noise_ratio",
-                                         "biased_cells", "cell_chi2", "tre_spread",     "overlap", "landmarks"};
+const std::vector<std::string> kRules = {"face_points", "converged",  "fine_vs_coarse", "inliers", "noise_ratio", "biased_cells",
+                                         "cell_chi2",   "tre_spread", "precision",      "overlap", "landmarks"};
 
 void expect_page_ok(const std::string& html, const std::string& failed_rule, int images) {
   std::string console;
@@ -149,7 +149,7 @@ TEST(ReportCli, AcceptedAndRefusedPagesInChromium) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ASSERT_TRUE(fs::exists(out + "/report.html"));
   const auto j = read_json(out + "/registration.json");
-  ASSERT_EQ(j["verdict_rules"].size(), 11u);    // fine_vs_coarse has two rows
+  ASSERT_EQ(j["verdict_rules"].size(), 12u);    // fine_vs_coarse has two rows
   expect_page_ok(out + "/report.html", "", 8);  // overlay, zoom, residuals, bar, 3 slices, landmarks
 
   // The overlay is right: the CT outline drawn through the registered pose lies on the face's
@@ -219,6 +219,7 @@ TEST(Verdict, ChecksAgreeWithDecide) {
       {"inliers", [](Evidence& x) { x.inlier_fraction = 0.5; }},
       {"noise_ratio", [](Evidence& x) { x.noise_ratio = 2; }},
       {"tre_spread", [](Evidence& x) { x.tre_spread_mm = 3; }},
+      {"precision", [](Evidence& x) { x.predicted_spread_mm = 1; }},
       {"overlap", [](Evidence& x) { x.overlap = 0.2; }},
       {"landmarks", [](Evidence& x) { x.landmark_residual_mm = 40; }},
   };

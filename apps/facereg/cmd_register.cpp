@@ -63,6 +63,7 @@ nlohmann::json registration_json(const Registration& r, const CtModel& model, co
                   {"landmark_residual_max_mm", e.landmark_residual_max_mm},
                   {"noise_ratio", e.noise_ratio},
                   {"tre_spread_mm", e.tre_spread_mm},
+                  {"predicted_spread_mm", e.predicted_spread_mm},
                   {"cell_chi2", e.cell_chi2},
                   {"expected_sigma_mm", e.expected_sigma_mm},
                   {"noise_scale", r.noise.scale},  // against the D415 datasheet, as used (docs/verdict.md)

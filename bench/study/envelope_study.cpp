@@ -6,7 +6,12 @@
 // transform scored against the truth. The goal: >= 95 % registered with max TRE < 1.5 mm, none
 // accepted with max TRE >= 2 mm.
 //
-//   build/bin/facereg_envelope_study [--n N] [--seed S] [--no-search] [CT] > envelope.md
+//   build/bin/facereg_envelope_study [--n N] [--seed S] [--no-search] [--only I,J,..]
+//                                    [--diagnose] [CT] > envelope.md
+//
+// --only registers just the listed captures of the draw (same captures, same seeds);
+// --diagnose adds, for every capture that reached fine, the max TRE of fine re-run on the same
+// face points from the true pose (is the error in the objective or in where fine started?).
 //
 // The draw is seeded (default 1): the same N and seed give the same captures. Every capture has a
 // seed of its own, so the occluders' drawn parameters (tube side and bend, tape) vary too. A pose
@@ -14,6 +19,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
@@ -54,6 +60,8 @@ struct Args {
   int n = 192;
   uint64_t seed = 1;
   bool search = true;
+  bool diagnose = false;
+  std::vector<int> only;
   std::string ct = std::string(FACEREG_SOURCE_DIR) + "/data/sample/ct.nrrd";
 };
 
@@ -65,7 +73,11 @@ Args parse(int argc, char** argv) {
       a.search = false;
     else if (s == "--n" && i + 1 < argc)
       a.n = std::max(1, std::atoi(argv[++i]));
-    else if (s == "--seed" && i + 1 < argc)
+    else if (s == "--diagnose")
+      a.diagnose = true;
+    else if (s == "--only" && i + 1 < argc) {
+      for (char* t = std::strtok(argv[++i], ","); t; t = std::strtok(nullptr, ",")) a.only.push_back(std::atoi(t));
+    } else if (s == "--seed" && i + 1 < argc)
       a.seed = std::strtoull(argv[++i], nullptr, 10);
     else
       a.ct = s;
@@ -108,6 +120,7 @@ int main(int argc, char** argv) {
     so.noise = noise ? 2.0 : 1.0;
     so.seed = args.seed * 100000 + static_cast<uint64_t>(i);
     dress(so, level, rng);
+    if (!args.only.empty() && std::find(args.only.begin(), args.only.end(), i) == args.only.end()) continue;
     Simulation sim;
     try {
       sim = simulate(skin, so);
@@ -134,6 +147,22 @@ int main(int argc, char** argv) {
                 so.roll_deg, so.distance_mm, kOccluders[level], so.tube ? (std::string(" (") + to_string(so.tube_side) + ")").c_str() : "",
                 so.noise, r.camera_landmarks.path.empty() ? "-" : r.camera_landmarks.path.c_str(), verdict.c_str(), tre,
                 r.evidence.tre_spread_mm, r.noise.scale, seconds.back());
+    if (args.diagnose && has_fine) {
+      std::vector<double> z;
+      for (const Vec3& p : r.face_points) z.push_back(p.z());
+      FineOptions fo = options.fine;
+      fo.noise_sigma_mm = r.noise.sigma_mm(median(z));
+      const FineResult from_truth = fine_register(model.target, r.face_points, sim.scene.pose.ct_to_camera, fo);
+      const TreStats tt = compute_tre(targets, from_truth.ct_to_camera, sim.scene.pose.ct_to_camera);
+      const TreStats apart = compute_tre(targets, from_truth.ct_to_camera, r.fine.ct_to_camera);
+      std::printf(
+          "|   | diag: fine from the truth: max TRE %.2f mm (%.2f mm from ours), inliers %zu vs ours %zu; search score %.3f "
+          "runner-up %.3f evidence %.2f/%.2f; inlier frac %.3f noise ratio %.2f chi2 %.2f |\n",
+          tt.max_mm, apart.max_mm, from_truth.inliers, r.fine.inliers, r.search.score, r.search.runner_up_score, r.search.evidence,
+          r.search.runner_up_evidence, r.evidence.inlier_fraction, r.evidence.noise_ratio, r.evidence.cell_chi2);
+      std::printf("|   | diag: jackknife spread %.3f mm, predicted spread %.3f mm, max TRE %.3f mm |\n", r.stability.tre_spread_mm,
+                  r.stability.predicted_spread_mm, t.max_mm);
+    }
     std::fflush(stdout);
   }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numeric>
 #include <unordered_map>
 
 #include "facereg/core/parallel.hpp"
@@ -14,28 +15,124 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-// The camera z below which `fraction` of the points lie: a robust "nearest", not fooled by a
-// few stray pixels in front of the face.
-double z_percentile(const std::vector<Vec3>& pts, double fraction) {
-  std::vector<double> z;
-  z.reserve(pts.size());
-  for (const Vec3& p : pts) z.push_back(p.z());
-  return quantile(std::move(z), fraction);
-}
+// Where the capture (or a posed CT skin) comes nearest the camera, seen through a morphological
+// opening: per lateral cell (kCellMm at the points' median depth, in x / z and y / z) the nearest
+// z, then the farthest of those within +-kOpenCells (an empty cell counts as far). Whatever is
+// narrower than ~35 mm and stands in front -- a tube, a hose, the rims of them that the occluder
+// mask left -- gives way to what is behind it; a face, a cheek, a drape over the chest do not.
+// A front is a local minimum of that map (nearest within kApartCells), nearest first; its
+// centroid is the mean of the points in its window no farther than the map's value there.
+class FrontMap {
+ public:
+  static constexpr double kCellMm = 5.0;
+  static constexpr int kOpenCells = 3;
+  static constexpr int kApartCells = 15;  // 75 mm: two fronts of one face are not two places
 
-// Mean of the points within 5 mm of the 5th-percentile depth: the most prominent part facing the
-// camera (the nose, or a cheek when the head is turned far).
-Vec3 front_centroid(const std::vector<Vec3>& pts) {
-  const double zmin = z_percentile(pts, 0.05);
-  Vec3 sum = Vec3::Zero();
-  int n = 0;
-  for (const Vec3& p : pts)
-    if (p.z() < zmin + 5.0) {
-      sum += p;
-      ++n;
+  explicit FrontMap(const std::vector<Vec3>& pts) : pts_(pts) {
+    if (pts.empty()) return;
+    std::vector<double> z;
+    z.reserve(pts.size());
+    for (const Vec3& p : pts) z.push_back(p.z());
+    cell_ = kCellMm / std::max(1.0, median(std::move(z)));
+    double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+    for (const Vec3& p : pts) {
+      x0 = std::min(x0, p.x() / p.z());
+      x1 = std::max(x1, p.x() / p.z());
+      y0 = std::min(y0, p.y() / p.z());
+      y1 = std::max(y1, p.y() / p.z());
     }
-  return sum / std::max(1, n);
-}
+    ox_ = x0;
+    oy_ = y0;
+    w_ = std::min(2000, static_cast<int>((x1 - x0) / cell_) + 1);
+    h_ = std::min(2000, static_cast<int>((y1 - y0) / cell_) + 1);
+    const double inf = std::numeric_limits<double>::infinity();
+    nearest_.assign(static_cast<size_t>(w_) * h_, inf);
+    cell_of_.reserve(pts.size());
+    for (const Vec3& p : pts) {
+      const int c = cell_index(p);
+      cell_of_.push_back(c);
+      nearest_[c] = std::min(nearest_[c], p.z());
+    }
+    // Separable max filter (rows, then columns).
+    std::vector<double> rows(nearest_.size(), inf);
+    opened_.assign(nearest_.size(), inf);
+    for (int y = 0; y < h_; ++y)
+      for (int x = 0; x < w_; ++x) {
+        double m = -inf;
+        for (int dx = -kOpenCells; dx <= kOpenCells; ++dx) m = std::max(m, at(nearest_, x + dx, y));
+        rows[y * w_ + x] = m;
+      }
+    for (int y = 0; y < h_; ++y)
+      for (int x = 0; x < w_; ++x) {
+        double m = -inf;
+        for (int dy = -kOpenCells; dy <= kOpenCells; ++dy) m = std::max(m, at(rows, x, y + dy));
+        opened_[y * w_ + x] = m;
+      }
+  }
+
+  // The nearest opened depth (infinity when nothing is wide enough).
+  double nearest_z() const {
+    double m = std::numeric_limits<double>::infinity();
+    for (double v : opened_) m = std::min(m, v);
+    return m;
+  }
+
+  // Up to `count` fronts' centroids, nearest first.
+  std::vector<Vec3> fronts(size_t count) const {
+    std::vector<int> minima;
+    for (int y = 0; y < h_; ++y)
+      for (int x = 0; x < w_; ++x) {
+        const double v = opened_[y * w_ + x];
+        if (!std::isfinite(v)) continue;
+        bool lowest = true;
+        for (int dy = -kApartCells; dy <= kApartCells && lowest; ++dy)
+          for (int dx = -kApartCells; dx <= kApartCells; ++dx)
+            if (at(opened_, x + dx, y + dy) < v) {
+              lowest = false;
+              break;
+            }
+        if (lowest) minima.push_back(y * w_ + x);
+      }
+    std::stable_sort(minima.begin(), minima.end(), [&](int a, int b) { return opened_[a] < opened_[b]; });
+    std::vector<int> picked;  // a plateau gives several minima: one per kApartCells
+    for (int c : minima) {
+      if (picked.size() >= count) break;
+      bool apart = true;
+      for (int q : picked) apart = apart && (std::abs(c % w_ - q % w_) > kApartCells || std::abs(c / w_ - q / w_) > kApartCells);
+      if (apart) picked.push_back(c);
+    }
+    std::vector<Vec3> out;
+    for (int c : picked) {
+      Vec3 sum = Vec3::Zero();
+      int n = 0;
+      for (size_t i = 0; i < pts_.size(); ++i) {
+        const int k = cell_of_[i];
+        if (std::abs(k % w_ - c % w_) <= kOpenCells && std::abs(k / w_ - c / w_) <= kOpenCells && pts_[i].z() <= opened_[c]) {
+          sum += pts_[i];
+          ++n;
+        }
+      }
+      if (n) out.push_back(sum / n);
+    }
+    return out;
+  }
+
+ private:
+  int cell_index(const Vec3& p) const {
+    const int x = std::clamp(static_cast<int>((p.x() / p.z() - ox_) / cell_), 0, w_ - 1);
+    const int y = std::clamp(static_cast<int>((p.y() / p.z() - oy_) / cell_), 0, h_ - 1);
+    return y * w_ + x;
+  }
+  double at(const std::vector<double>& v, int x, int y) const {
+    if (x < 0 || y < 0 || x >= w_ || y >= h_) return std::numeric_limits<double>::infinity();
+    return v[y * w_ + x];
+  }
+  const std::vector<Vec3>& pts_;
+  double cell_ = 0.01, ox_ = 0, oy_ = 0;
+  int w_ = 0, h_ = 0;
+  std::vector<double> nearest_, opened_;
+  std::vector<int> cell_of_;
+};
 
 struct Hypothesis {
   double yaw = 0, pitch = 0, roll = 0;
@@ -87,7 +184,7 @@ class RayDepth {
 }  // namespace
 
 std::vector<Vec3> head_points(const std::vector<Vec3>& camera_points, double head_depth_mm) {
-  const double zmin = z_percentile(camera_points, 0.02);
+  const double zmin = FrontMap(camera_points).nearest_z();
   std::vector<Vec3> head;
   for (const Vec3& p : camera_points)
     if (p.z() < zmin + head_depth_mm) head.push_back(p);
@@ -106,7 +203,22 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
     res.reason = "only " + std::to_string(head.size()) + " depth points on the head";
     return res;
   }
-  const Vec3 cam_front = front_centroid(head);
+  // Where to put each start: the capture's fronts (the face, and whatever broad thing also comes
+  // near the camera: a drape over the chest, a shoulder), every one tried.
+  const std::vector<Vec3> cam_fronts = FrontMap(head).fronts(std::max<size_t>(1, o.anchors));
+  if (cam_fronts.empty()) {
+    res.reason = "no part of the head is wider than a tube";
+    return res;
+  }
+  double sigma = o.noise_sigma_mm;
+  if (o.noise_sigma_at) {  // the inlier scale at the head's median depth (the noise grows with z^2)
+    std::vector<double> z;
+    z.reserve(head.size());
+    for (const Vec3& p : head) z.push_back(p.z());
+    sigma = o.noise_sigma_at(median(std::move(z)));
+  }
+  Vec3 head_centre = Vec3::Zero();
+  for (const Vec3& p : head) head_centre += p / static_cast<double>(head.size());
 
   // Frontal: face u (subject's left) -> camera +x, v (up) -> -y, w (out of the face) -> -z.
   const Mat3 frontal = Vec3(1, -1, -1).asDiagonal() * frame.axes.transpose();
@@ -114,10 +226,10 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
   icp.initial_max_distance_mm = 25.0;
   icp.final_max_distance_mm = 8.0;
   icp.shrink = 0.7;
-  icp.noise_sigma_mm = o.noise_sigma_mm;
+  icp.noise_sigma_mm = sigma;
   auto score_of = [&](const FineResult& f) { return static_cast<double>(f.inliers) / static_cast<double>(f.source_points); };
 
-  std::vector<Hypothesis> hyps;
+  std::vector<Hypothesis> turns;
   for (double yaw : o.yaw_deg)
     for (double pitch : o.pitch_deg)
       for (double roll : o.roll_deg) {
@@ -129,25 +241,67 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
                            Eigen::AngleAxisd(yaw * kDeg, Vec3::UnitY()))
                               .toRotationMatrix() *
                           frontal;
-        hyps.push_back(h);
+        turns.push_back(h);
       }
   const int workers = o.threads > 0 ? o.threads : default_workers();
-  // Place each start: the CT skin nearest to the camera (facing it) onto the capture's nearest part.
-  for_each_parallel(hyps, workers, [&](Hypothesis& h) {
+  // The CT skin facing the camera under each turn, its front found as the capture's is (moved to
+  // the head's place first: the map works in x / z, y / z).
+  for_each_parallel(turns, workers, [&](Hypothesis& h) {
     std::vector<Vec3> facing;
+    Vec3 centre = Vec3::Zero();
     for (size_t i = 0; i < target.size(); ++i)
-      if ((h.pose.linear() * target.normals[i].cast<double>()).z() < -0.3)
+      if ((h.pose.linear() * target.normals[i].cast<double>()).z() < -0.3) {
         facing.push_back(h.pose.linear() * target.points[i].cast<double>());
+        centre += facing.back();
+      }
     if (facing.empty()) return;  // score stays -1: dropped
-    h.pose.translation() = cam_front - front_centroid(facing);
+    const Vec3 shift = head_centre - centre / static_cast<double>(facing.size());
+    for (Vec3& p : facing) p += shift;
+    const std::vector<Vec3> front = FrontMap(facing).fronts(1);
+    if (front.empty()) return;
+    h.pose.translation() = -(front[0] - shift);  // + a capture front below
     h.score = 0;
   });
-  hyps.erase(std::remove_if(hyps.begin(), hyps.end(), [](const Hypothesis& h) { return h.score < 0; }), hyps.end());
+  std::vector<Hypothesis> hyps;
+  for (const Vec3& anchor : cam_fronts)
+    for (const Hypothesis& t : turns) {
+      if (t.score < 0) continue;
+      Hypothesis h = t;
+      h.pose.translation() += anchor;
+      hyps.push_back(h);
+    }
   res.hypotheses = static_cast<int>(hyps.size());
   if (hyps.empty()) {
     res.reason = "no hypothesis faced the camera";
     return res;
   }
+  // The CT forehead and nose as a pose puts them in front of the camera, checked along the
+  // camera's rays against what the capture measured there. Seen: the capture is within 3 sigma
+  // (>= 2 mm) of it; contradicted: the capture is behind it (the pose puts skin in what the camera
+  // saw as air). Nearer than it: hidden (a tube, tape, the face's own relief), not counted.
+  // Returns the share seen of seen + contradicted (0 when neither).
+  const RayDepth rays(head);
+  const std::vector<size_t> rigid = forehead_and_nose(target, frame);
+  const double tol = std::max(2.0, 3.0 * sigma);
+  auto seen_share = [&](const Rigid& pose, const std::vector<size_t>& ids) {
+    size_t seen = 0, contradicted = 0;
+    for (size_t i : ids) {
+      if ((pose.linear() * target.normals[i].cast<double>()).z() > -0.3) continue;
+      const Vec3 p = pose * target.points[i].cast<double>();
+      const double z = rays.nearest_z(p);
+      if (!(z > 0)) continue;
+      if (std::abs(z - p.z()) <= tol)
+        ++seen;
+      else if (z > p.z())
+        ++contradicted;
+    }
+    return seen + contradicted ? static_cast<double>(seen) / static_cast<double>(seen + contradicted) : 0.0;
+  };
+  // Each round's score: the inlier fraction times that share over a sample of the forehead and
+  // nose. A surface that is no face (a drape over the chest, nearer and broader than the face)
+  // can hold as many inliers as the face holds, but not without the nose standing in air.
+  const std::vector<size_t> rigid_sample = evenly_spaced(rigid, o.free_space_points);
+
   // Coarse to fine. Every hypothesis of a round is independent: on `workers` threads, and the
   // order of `hyps` (so the result) does not depend on the split; stable sorts keep ties in order.
   for (const SurfaceSearchRound& round : o.rounds) {
@@ -157,7 +311,7 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
     for_each_parallel(hyps, workers, [&](Hypothesis& h) {
       const FineResult f = fine_register(target, pts, h.pose, ro);
       h.pose = f.ct_to_camera;
-      h.score = score_of(f);
+      h.score = score_of(f) * seen_share(h.pose, rigid_sample);
     });
     std::stable_sort(hyps.begin(), hyps.end(), by_score);
     hyps.resize(std::min(hyps.size(), std::max<size_t>(1, round.keep)));
@@ -173,28 +327,8 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
       if (hyps[i].score > o.max_runner_up_ratio * hyps[0].score) close.push_back(hyps[i]);
     }
   if (close.size() > 1) {
-    // More evidence: the CT forehead and nose as each pose puts them in front of the camera,
-    // checked along the camera's rays against what the capture measured there. Seen: the
-    // capture is within 3 sigma (>= 2 mm) of it; contradicted: the capture is behind it (the
-    // pose puts skin in what the camera saw as air). Nearer than it: hidden (a tube, tape, the
-    // face's own relief), not counted. The share seen of seen + contradicted is the evidence.
-    const RayDepth rays(head);
-    const std::vector<size_t> rigid = forehead_and_nose(target, frame);
-    const double tol = std::max(2.0, 3.0 * o.noise_sigma_mm);
-    for (Hypothesis& h : close) {
-      size_t seen = 0, contradicted = 0;
-      for (size_t i : rigid) {
-        if ((h.pose.linear() * target.normals[i].cast<double>()).z() > -0.3) continue;
-        const Vec3 p = h.pose * target.points[i].cast<double>();
-        const double z = rays.nearest_z(p);
-        if (!(z > 0)) continue;
-        if (std::abs(z - p.z()) <= tol)
-          ++seen;
-        else if (z > p.z())
-          ++contradicted;
-      }
-      h.evidence = seen + contradicted ? static_cast<double>(seen) / static_cast<double>(seen + contradicted) : 0.0;
-    }
+    // More evidence: the whole forehead and nose (seen_share above).
+    for (Hypothesis& h : close) h.evidence = seen_share(h.pose, rigid);
     std::stable_sort(close.begin(), close.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.evidence > b.evidence; });
     res.evidence = close[0].evidence;
     // The best rival far from the one the evidence picked.

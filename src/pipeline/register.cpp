@@ -150,6 +150,7 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
   std::vector<Vec3> face;
   for (const Vec3& p : points)
     if (model.region.contains(cam_to_ct0 * p)) face.push_back(p);
+  const size_t face_pixels = face.size();
   face = evenly_spaced(face, o.max_face_points);  // fine-stage time
   reg.face_points = face;
   std::vector<double> z;
@@ -174,7 +175,14 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
   reg.stability = {};
   if (reg.fine.converged) {
     reg.stability = jackknife_stability(model.target, model.region.frame, face, reg.fine, fo, model.probes);
+    std::vector<double> sigma;
+    sigma.reserve(face.size());
+    for (const Vec3& p : face) sigma.push_back(reg.noise.sigma_mm(p.z()));
+    // The kept points sharing one noise patch: the patch's pixels times the share kept.
+    const double per_patch = o.verdict.correlation_px * static_cast<double>(face.size()) / static_cast<double>(face_pixels);
+    reg.stability.predicted_spread_mm = predicted_spread_mm(model.target, face, reg.fine, sigma, per_patch, model.probes);
     reg.evidence.tre_spread_mm = reg.stability.tre_spread_mm;
+    reg.evidence.predicted_spread_mm = reg.stability.predicted_spread_mm;
   }
   const Verdict v = decide(reg.evidence, o.verdict);
   reg.timing.verdict_s = since(t);
@@ -188,10 +196,7 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
 
 SurfaceSearchResult search_capture(const CtModel& model, const std::vector<Vec3>& all, const RegisterOptions& o, const NoiseModel& noise) {
   SurfaceSearchOptions so = o.search;
-  // The inlier scale at the head's median depth (the noise grows with z^2).
-  std::vector<double> z;
-  for (const Vec3& p : head_points(all, so.head_depth_mm)) z.push_back(p.z());
-  if (!z.empty()) so.noise_sigma_mm = noise.sigma_mm(median(std::move(z)));
+  so.noise_sigma_at = [&noise](double z) { return noise.sigma_mm(z); };
   return surface_search(model.target, model.region.frame, all, so);
 }
 
@@ -253,24 +258,11 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
 
   // 2'. No landmarks, or their pose refused: the landmark-free surface search proposes one, and
   // the same crop, fine and verdict judge it. Landmark pairs play no part in this verdict.
-  // A capture noisier than the search path's calibration would be refused whatever the search
-  // found (RegisterOptions::max_search_noise_scale): refused before searching, not after.
   reg.camera_landmarks.path = "surface_search";
   reg.coarse = CoarseResult{};
   reg.fine = FineResult{};
   reg.evidence = Evidence{};
   reg.rule.clear();
-  if (reg.noise.scale > o.max_search_noise_scale) {
-    reg.ok = false;
-    reg.stage = "coarse";  // no pose was proposed: nothing for fine, the verdict or a report to show
-    reg.rule = "noisy_search";
-    char why[160];
-    std::snprintf(why, sizeof why,
-                  "the capture's depth noise is %.2f x the D415 model, beyond what the search path is calibrated for (%.2f x)",
-                  reg.noise.scale, o.max_search_noise_scale);
-    reg.reason = first + "; " + why;
-    return done();
-  }
   t = Clock::now();
   reg.search = search_capture(model, points, o, reg.noise);
   reg.timing.coarse_s += since(t);

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
+
+#include <Eigen/Cholesky>
 
 #include "facereg/core/parallel.hpp"
 #include "facereg/core/select.hpp"
@@ -82,6 +85,41 @@ Stability jackknife_stability(const FineTarget& target, const FaceFrame& frame, 
     s.tre_spread_mm = std::max(s.tre_spread_mm, std::sqrt((g - 1) / g * ss));
   }
   return s;
+}
+
+double predicted_spread_mm(const FineTarget& target, const std::vector<Vec3>& cam_pts, const FineResult& fine,
+                           const std::vector<double>& sigma_mm, double points_per_patch, const std::vector<Vec3>& probes) {
+  // Small motion (w, t) of the posed CT skin: x -> x + w x x + t; the point-to-plane residual
+  // n . (x - p) changes by (x x n) . w + n . t.
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  Mat6 info = Mat6::Zero();
+  const Mat3 rot = fine.ct_to_camera.linear();
+  size_t used = 0;
+  for (size_t i = 0; i < cam_pts.size() && i < fine.match.size() && i < sigma_mm.size(); ++i) {
+    const int m = fine.match[i];
+    if (m < 0 || !(std::abs(fine.residual_mm[i]) <= 3.0 * sigma_mm[i])) continue;
+    const Vec3 x = fine.ct_to_camera * target.points[m].cast<double>();
+    const Vec3 n = rot * target.normals[m].cast<double>();
+    Vec6 j;
+    j << x.cross(n), n;
+    info += j * j.transpose() / (sigma_mm[i] * sigma_mm[i]);
+    ++used;
+  }
+  if (used < 6) return std::numeric_limits<double>::infinity();
+  const Eigen::LDLT<Mat6> ldlt(info);
+  if (ldlt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
+  const Mat6 cov = std::max(1.0, points_per_patch) * ldlt.solve(Mat6::Identity());
+  double worst = 0;
+  for (const Vec3& probe : probes) {
+    const Vec3 p = fine.ct_to_camera * probe;
+    Eigen::Matrix<double, 3, 6> a;
+    Mat3 cross_p;  // cross_p * w = p x w
+    cross_p << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;
+    a << -cross_p, Mat3::Identity();  // displacement of p: w x p + t
+    worst = std::max(worst, (a * cov * a.transpose()).trace());
+  }
+  return std::sqrt(worst);
 }
 
 }  // namespace facereg

@@ -188,6 +188,10 @@ Verdict decide(Evidence& e, const VerdictThresholds& t) {
   if (e.tre_spread_mm > t.max_tre_spread_mm)
     return fail("tre_spread", "the face does not pin the pose down: leaving out a quarter of it moves points inside the head by " +
                                   fmt(e.tre_spread_mm) + " mm (standard error; limit " + fmt(t.max_tre_spread_mm) + " mm)");
+  if (e.predicted_spread_mm > t.max_predicted_spread_mm)
+    return fail("precision", "the capture's noise leaves the pose too loose: its standard error at points inside the head is " +
+                                 fmt(e.predicted_spread_mm) + " mm (limit " + fmt(t.max_predicted_spread_mm) +
+                                 " mm; a far-turned face or a noisy sensor)");
   if (e.overlap < t.min_overlap)
     return fail("overlap", "the capture covers only " + fmt(100 * e.overlap, 0) + " % of the CT face region it faces (need " +
                                fmt(100 * t.min_overlap, 0) + " %)");

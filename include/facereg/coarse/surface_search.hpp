@@ -1,17 +1,20 @@
 // Coarse registration without landmarks, for captures where dlib finds no face (a head turned
 // beyond ~35 deg, a mouth covered by a tube, taped eyes) or whose landmark pose was refused. The
 // CT face frame is posed facing the camera, then turned over a grid of yaw, pitch and roll; each
-// hypothesis is placed by matching the part of the CT face nearest to the camera with the
-// nearest part of the capture (the caller removes what stands off the face first:
-// capture/occluders.hpp), and polished by short ICPs, coarse to fine: every start on a few
-// hundred points, the best on more, the best of those on many. The score is the inlier fraction
-// (residual <= 3 sigma): points no hypothesis explains (a tube, tape, a drape) lower every score
-// alike and pull none. When two poses far apart score about equally, the forehead and the nose
+// hypothesis is placed by matching the part of the CT face nearest to the camera with each of
+// the capture's fronts -- its nearest places once things narrower than ~35 mm are opened away, so
+// that a tube's hose or the rims of it the occluder mask (capture/occluders.hpp) left cannot
+// claim the start -- and polished by short ICPs, coarse to fine: every start on a few hundred
+// points, the best on more, the best of those on many. The score is the inlier fraction
+// (residual <= 3 sigma) times the share of the CT forehead and nose the capture's rays confirm
+// rather than contradict: points no hypothesis explains (a tube, tape, a drape) lower every
+// score alike and pull none. When two poses far apart score about equally, the forehead and the nose
 // -- which no occluder covers -- decide: the pose whose forehead and nose the capture's rays
 // confirm rather than contradict wins, if by a clear margin. It proposes a pose only: the fine stage and the verdict decide whether it is
 // the truth, exactly as for a landmark pose.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -43,8 +46,17 @@ struct SurfaceSearchOptions {
   double max_runner_up_ratio = 0.9;
   // ... unless one of them sees at least this many times the forehead and nose the others see.
   double evidence_margin = 1.2;
-  double noise_sigma_mm = 0.6;  // inlier scale of the score (|r| <= 3 sigma)
-  int threads = 0;              // workers; 0 = std::thread::hardware_concurrency()
+  double noise_sigma_mm = 0.6;  // inlier scale of the score (|r| <= 3 sigma) ...
+  // ... or, when set, this at the head's median depth (the caller's noise model).
+  std::function<double(double z_mm)> noise_sigma_at;
+  // Starts are placed at up to this many fronts of the capture: the places nearest the camera
+  // once things narrower than a tube are opened away (the face, and a drape over the chest or a
+  // shoulder that may come nearer than it), each start at each.
+  size_t anchors = 3;
+  // Each round's score is the inlier fraction times the share of the CT forehead and nose (this
+  // many points of them) that the capture's rays confirm rather than contradict.
+  size_t free_space_points = 600;
+  int threads = 0;  // workers; 0 = std::thread::hardware_concurrency()
 };
 
 struct SurfaceSearchResult {
@@ -61,7 +73,8 @@ struct SurfaceSearchResult {
   int hypotheses = 0;
 };
 
-// The capture's head: the points within `head_depth_mm` of the 2nd-percentile depth.
+// The capture's head: the points within `head_depth_mm` of its nearest front (the nearest depth
+// once things narrower than ~35 mm, a tube and its hose, are opened away).
 std::vector<Vec3> head_points(const std::vector<Vec3>& camera_points, double head_depth_mm);
 
 // `camera_points`: the valid depth points of the capture (occluders removed), camera mm.

@@ -71,11 +71,6 @@ struct RegisterOptions {
   // off): search the pose over the surface before refusing (surface_search.hpp).
   bool surface_search = true;
   SurfaceSearchOptions search;
-  // The search path's verdict is calibrated on captures at the datasheet's noise only. Above it
-  // (measured noise scale > this), far-turned faces at 2x noise were accepted with max TRE
-  // 2.0-2.3 mm while the jackknife spread said 0.6-1.2 mm (facereg_envelope_study, 2026-12-14,
-  // docs/benchmarks.md): refused (rule "noisy_search") until a study calibrates that path.
-  double max_search_noise_scale = 1.0;
   int frames = 1;  // how many frames the capture fused (noise model)
   // Measure the capture's depth noise (depth_noise.hpp) and scale the noise model by it; false =
   // the datasheet's (scale 1).

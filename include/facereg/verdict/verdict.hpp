@@ -77,9 +77,10 @@ struct Evidence {
   int cells = 0;
   int biased_cells = 0;
   double max_cell_bias_mm = 0;
-  double max_cell_bias_z = 0;  // |bias| / its standard error
-  double cell_chi2 = 0;        // mean over the cells of (bias / its standard error)^2: ~1 or less for noise
-  double tre_spread_mm = 0;    // jackknife standard error of positions inside the head (stability.hpp)
+  double max_cell_bias_z = 0;      // |bias| / its standard error
+  double cell_chi2 = 0;            // mean over the cells of (bias / its standard error)^2: ~1 or less for noise
+  double tre_spread_mm = 0;        // jackknife standard error of positions inside the head (stability.hpp)
+  double predicted_spread_mm = 0;  // the same standard error as the sensor noise alone gives it (predicted_spread_mm, stability.hpp)
   bool fine_converged = false;
   std::string fine_convergence;
 };
@@ -120,13 +121,21 @@ struct VerdictThresholds {
   // Jackknife standard error of the positions inside the head (stability.hpp): genuine captures
   // 0.10-0.86 mm; different heads 2.7-7.3 mm.
   double max_tre_spread_mm = 1.5;
+  // Precision: the standard error of positions inside the head that the capture's measured noise
+  // gives the fit (predicted_spread_mm). The jackknife above scatters (four groups: three degrees
+  // of freedom) and accepted far-turned 2x-noise faces with max TRE 2.0-2.3 mm while reading
+  // 0.6-1.2 mm; this has no sampling scatter. Over the envelope (seeds 1 and 2, 2 x 192 captures,
+  // 273 fits every other rule passed) the max TRE was 1.34 x it (median; 95th percentile 3.0 x):
+  // at 0.75 mm none accepted reached 2 mm (max 1.69 mm), and 11 of 259 fits with max TRE < 1.5 mm
+  // were refused with them (docs/verdict.md, "Precision at elevated noise").
+  double max_predicted_spread_mm = 0.75;
 };
 
 struct Verdict {
   bool ok = false;
   std::string reason;  // why not (empty when ok)
   std::string rule;    // the test that refused: "face_points", "converged", "fine_vs_coarse", "inliers", "noise_ratio",
-                       // "biased_cells", "cell_chi2", "tre_spread", "overlap", "landmarks"; empty when ok
+                       // "biased_cells", "cell_chi2", "tre_spread", "precision", "overlap", "landmarks"; empty when ok
 };
 
 // Camera face points are in the camera frame; the fine result's match/residual refer to them.
