@@ -52,6 +52,16 @@ SimulateOptions options_for(const Pose& p, uint64_t seed) {
   return so;
 }
 
+// A pose at a sensor noise scale, with the tube's side, whether it must register and the max TRE
+// it must stay under when accepted.
+struct NoisyCase {
+  Pose pose;
+  double noise;
+  TubeSide side = TubeSide::kChest;
+  bool must_register = true;
+  double max_tre_mm = 1.0;
+};
+
 void print(const Registration& r) {
   const Evidence& e = r.evidence;
   std::printf(
@@ -242,11 +252,7 @@ TEST(Register, FarTurnedHeadsRegisterBySurfaceSearch) {
 TEST(Register, IntubatedCapturesRegister) {
   const auto& s = shared();
   const auto& ct = test::prepared_ct();
-  struct Case {
-    Pose pose;
-    double noise;
-  };
-  const Case cases[] = {
+  const NoisyCase cases[] = {
       {{0, 0, 500, 0.001, true}, 1},
       {{30, 0, 550, 0.001, true}, 1},
       {{-30, 0, 550, 0.0001, true}, 1},
@@ -255,7 +261,7 @@ TEST(Register, IntubatedCapturesRegister) {
       // weights and the verdict's sigma; with the datasheet's, noise_ratio refused it.
       {{0, 0, 550, 0.001, true}, 2},
   };
-  for (const Case& c : cases) {
+  for (const NoisyCase& c : cases) {
     SimulateOptions so = options_for(c.pose, 31);
     so.noise = c.noise;
     const Simulation sim = simulate(ct.skin, so);
@@ -277,29 +283,21 @@ TEST(Register, IntubatedCapturesRegister) {
 
 // The surface-search path where it used to fail (issue 8): far-turned intubated faces (the tube
 // and its hose came nearer the camera than the face and placed every start on them; the starts
-// now go to the capture's fronts once things narrower than a tube are opened away) and 2x the
-// D415 noise (refused outright by a guard before; now the verdict's precision rule judges the fit
-// from the capture's measured noise). The intubated ones register with max TRE < 1 mm (the one at
-// 2x too). The last, 2x at 550 mm with no tube, is pinned down less (predicted standard error
-// ~0.7 mm inside the head): the verdict vouches for < 2 mm there, not for < 1 mm, so that is what
-// is asserted. (Far-turned different heads: FarTurnedHeadsRegisterBySurfaceSearch.)
+// now go to the capture's fronts once things narrower than a tube are opened away) register with
+// max TRE < 1 mm. At 2x the D415 noise the search path is still refused by the noisy_search guard
+// (docs/verdict.md: with it off, a deformed face passed at 2.49 mm): refused, never accepted.
+// If the guard is lifted, the 2x cases must stay under their bound (the 550 mm one, pinned down
+// less, under the verdict's 2 mm). (Far-turned different heads: FarTurnedHeadsRegisterBySurfaceSearch.)
 TEST(Register, FarTurnedIntubatedAndNoisyFacesOnTheSearchPath) {
   const auto& s = shared();
   const auto& ct = test::prepared_ct();
-  struct Case {
-    Pose pose;
-    double noise;
-    TubeSide side;
-    bool must_register;
-    double max_tre_mm;  // when accepted
-  };
-  const Case cases[] = {
+  const NoisyCase cases[] = {
       {{55, 0, 500, 0.001, true}, 1, TubeSide::kChest, true, 1.0},
-      {{-50, -10, 450, 0.001, true}, 2, TubeSide::kChest, true, 1.0},
+      {{-50, -10, 450, 0.001, true}, 2, TubeSide::kChest, false, 1.0},
       {{-60, 10, 550, 0.001, true}, 1, TubeSide::kLeft, true, 1.0},
       {{50, 0, 550, 0.001, false}, 2, TubeSide::kChest, false, 2.0},
   };
-  for (const Case& c : cases) {
+  for (const NoisyCase& c : cases) {
     SimulateOptions so = options_for(c.pose, 41);
     so.noise = c.noise;
     so.tube_side = c.side;
@@ -317,6 +315,9 @@ TEST(Register, FarTurnedIntubatedAndNoisyFacesOnTheSearchPath) {
       EXPECT_LT(tre.max_mm, c.max_tre_mm) << describe(c.pose);
     } else {
       EXPECT_FALSE(r.reason.empty());
+    }
+    if (c.noise > 1 && RegisterOptions{}.max_search_noise_scale <= 1) {
+      EXPECT_EQ(r.rule, "noisy_search") << describe(c.pose);
     }
   }
 }

@@ -6,9 +6,10 @@
 // transform scored against the truth. The goal: >= 95 % registered with max TRE < 1.5 mm, none
 // accepted with max TRE >= 2 mm.
 //
-//   build/bin/facereg_envelope_study [--n N] [--seed S] [--no-search] [--only I,J,..]
+//   build/bin/facereg_envelope_study [--n N] [--seed S] [--no-search] [--search-noise-scale X] [--only I,J,..]
 //                                    [--diagnose] [CT] > envelope.md
 //
+// --search-noise-scale sets RegisterOptions::max_search_noise_scale (the noisy_search guard);
 // --only registers just the listed captures of the draw (same captures, same seeds);
 // --diagnose adds, for every capture that reached fine, the max TRE of fine re-run on the same
 // face points from the true pose (is the error in the objective or in where fine started?).
@@ -61,6 +62,7 @@ struct Args {
   uint64_t seed = 1;
   bool search = true;
   bool diagnose = false;
+  double search_noise_scale = RegisterOptions{}.max_search_noise_scale;
   std::vector<int> only;
   std::string ct = std::string(FACEREG_SOURCE_DIR) + "/data/sample/ct.nrrd";
 };
@@ -73,6 +75,8 @@ Args parse(int argc, char** argv) {
       a.search = false;
     else if (s == "--n" && i + 1 < argc)
       a.n = std::max(1, std::atoi(argv[++i]));
+    else if (s == "--search-noise-scale" && i + 1 < argc)
+      a.search_noise_scale = std::atof(argv[++i]);
     else if (s == "--diagnose")
       a.diagnose = true;
     else if (s == "--only" && i + 1 < argc) {
@@ -91,6 +95,7 @@ int main(int argc, char** argv) {
   const Args args = parse(argc, argv);
   RegisterOptions options;
   options.surface_search = args.search;
+  options.max_search_noise_scale = args.search_noise_scale;
   const Volume ct = read_volume(args.ct);
   SkinInfo info;
   const Mesh skin = extract_skin(ct, {}, &info);
