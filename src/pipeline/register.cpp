@@ -117,6 +117,7 @@ FaceCrop crop_face(const CtModel& model, const std::vector<Vec3>& points, const 
   FaceCrop crop;
   for (const Vec3& p : points)
     if (model.region.contains(cam_to_ct * p)) crop.points.push_back(p);
+  crop.pixels = crop.points.size();
   crop.points = evenly_spaced(crop.points, max_points);
   std::vector<double> z;
   z.reserve(crop.points.size());
@@ -161,6 +162,7 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
   auto t = Clock::now();
   const FaceCrop crop = crop_face(model, points, reg.coarse.ct_to_camera, o.max_face_points);
   const std::vector<Vec3>& face = reg.face_points = crop.points;
+  const size_t face_pixels = crop.pixels;
   const double median_z = crop.median_z_mm;
   reg.timing.crop_s = since(t);
   if (face.size() < o.verdict.min_face_points)
@@ -181,7 +183,14 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
   reg.stability = {};
   if (reg.fine.converged) {
     reg.stability = jackknife_stability(model.target, model.region.frame, face, reg.fine, fo, model.probes);
+    std::vector<double> sigma;
+    sigma.reserve(face.size());
+    for (const Vec3& p : face) sigma.push_back(reg.noise.sigma_mm(p.z()));
+    // The kept points sharing one noise patch: the patch's pixels times the share kept.
+    const double per_patch = o.verdict.correlation_px * static_cast<double>(face.size()) / static_cast<double>(face_pixels);
+    reg.stability.predicted_spread_mm = predicted_spread_mm(model.target, face, reg.fine, sigma, per_patch, model.probes);
     reg.evidence.tre_spread_mm = reg.stability.tre_spread_mm;
+    reg.evidence.predicted_spread_mm = reg.stability.predicted_spread_mm;
   }
   const Verdict v = decide(reg.evidence, o.verdict);
   reg.timing.verdict_s = since(t);
@@ -195,10 +204,7 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
 
 SurfaceSearchResult search_capture(const CtModel& model, const std::vector<Vec3>& all, const RegisterOptions& o, const NoiseModel& noise) {
   SurfaceSearchOptions so = o.search;
-  // The inlier scale at the head's median depth (the noise grows with z^2).
-  std::vector<double> z;
-  for (const Vec3& p : head_points(all, so.head_depth_mm)) z.push_back(p.z());
-  if (!z.empty()) so.noise_sigma_mm = noise.sigma_mm(median(std::move(z)));
+  so.noise_sigma_at = [&noise](double z) { return noise.sigma_mm(z); };
   return surface_search(model.target, model.region.frame, all, so);
 }
 
@@ -260,13 +266,13 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
 
   // 2'. No landmarks, or their pose refused: the landmark-free surface search proposes one, and
   // the same crop, fine and verdict judge it. Landmark pairs play no part in this verdict.
-  // A capture noisier than the search path's calibration would be refused whatever the search
-  // found (RegisterOptions::max_search_noise_scale): refused before searching, not after.
   reg.camera_landmarks.path = "surface_search";
   reg.coarse = CoarseResult{};
   reg.fine = FineResult{};
   reg.evidence = Evidence{};
   reg.rule.clear();
+  // A capture noisier than the search path's calibration would be refused whatever the search
+  // found (RegisterOptions::max_search_noise_scale): refused before searching, not after.
   if (reg.noise.scale > o.max_search_noise_scale) {
     reg.ok = false;
     reg.stage = "coarse";  // no pose was proposed: nothing for fine, the verdict or a report to show

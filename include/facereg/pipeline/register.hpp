@@ -60,7 +60,8 @@ CtModel load_ct_model(const std::string& ct_face_dir, const CtModelOptions& opti
 // `ct_to_camera`^-1 lies in the CT face region, at most `max_points` of them evenly spaced in
 // their order (fine-stage time), and their median depth (the noise model's z).
 struct FaceCrop {
-  std::vector<Vec3> points;
+  std::vector<Vec3> points;  // subsampled to max_points
+  size_t pixels = 0;         // face pixels before the subsampling
   double median_z_mm = 0;
 };
 FaceCrop crop_face(const CtModel& model, const std::vector<Vec3>& points, const Rigid& ct_to_camera, size_t max_points);
@@ -80,10 +81,12 @@ struct RegisterOptions {
   // off): search the pose over the surface before refusing (surface_search.hpp).
   bool surface_search = true;
   SurfaceSearchOptions search;
-  // The search path's verdict is calibrated on captures at the datasheet's noise only. Above it
-  // (measured noise scale > this), far-turned faces at 2x noise were accepted with max TRE
-  // 2.0-2.3 mm while the jackknife spread said 0.6-1.2 mm (facereg_envelope_study, 2026-12-14,
-  // docs/benchmarks.md): refused (rule "noisy_search") until a study calibrates that path.
+  // The search path's verdict is not calibrated above the datasheet's noise. Above it (measured
+  // noise scale > this), far-turned faces at 2x noise were accepted with max TRE 2.0-2.3 mm
+  // (facereg_envelope_study, 2026-12-14): the `precision` rule now refuses those, but with the
+  // guard off facereg_verdict_study accepted a face deformed by 0.75 mm RMS (yaw 30, 650 mm,
+  // tube, 2x) with max TRE 2.49 mm, which the guard refuses (docs/verdict.md): refused (rule
+  // "noisy_search") until the search path's misfit tests are calibrated at elevated noise.
   double max_search_noise_scale = 1.0;
   int frames = 1;  // how many frames the capture fused (noise model)
   // Measure the capture's depth noise (depth_noise.hpp) and scale the noise model by it; false =
