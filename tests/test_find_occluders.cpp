@@ -6,6 +6,7 @@
 #include "facereg/capture/occluders.hpp"
 #include "facereg/simulate/simulate.hpp"
 #include "reg_fixture.hpp"
+#include "sim_options.hpp"
 
 namespace facereg {
 namespace {
@@ -43,15 +44,9 @@ TEST(FindOccluders, FindTheTubeAndSpareTheSkin) {
       {0, -20, 20, 500, 1, true}, {60, 0, 0, 550, 1, false}, {-60, -20, 0, 500, 1, false}, {0, 0, 0, 400, 2, false},
   };
   for (const Case& c : cases) {
-    SimulateOptions so;
-    so.yaw_deg = c.yaw;
-    so.pitch_deg = c.pitch;
-    so.roll_deg = c.roll;
-    so.distance_mm = c.distance;
-    so.noise = c.noise;
-    so.tube = c.tube;
-    so.seed = 21;
-    const Simulation sim = simulate(ct.skin, so);
+    test::Dress dress{c.yaw, c.pitch, c.roll, c.distance, c.noise};
+    dress.tube = c.tube;
+    const Simulation sim = simulate(ct.skin, test::dressed(dress, 21));
     const Image<uint8_t> mask = find_occluders(sim.frames[0]);
     const Counts n = count(sim, mask);
     std::printf("yaw %+.0f pitch %+.0f roll %+.0f %.0f mm noise %.0fx%s: skin flagged %zu / %zu, tube flagged %zu / %zu\n", c.yaw, c.pitch,

@@ -9,6 +9,7 @@
 #include "facereg/pipeline/register.hpp"
 #include "facereg/simulate/simulate.hpp"
 #include "reg_fixture.hpp"
+#include "sim_options.hpp"
 
 namespace facereg {
 namespace {
@@ -42,29 +43,27 @@ std::string describe(const Pose& p) {
 }
 
 SimulateOptions options_for(const Pose& p, uint64_t seed) {
-  SimulateOptions so;
-  so.yaw_deg = p.yaw;
-  so.pitch_deg = p.pitch;
-  so.distance_mm = p.distance;
-  so.depth_scale = p.depth_scale;
-  so.tube = p.tube;
-  so.seed = seed;
-  return so;
+  test::Dress d{p.yaw, p.pitch, 0, p.distance};
+  d.tube = p.tube;
+  d.depth_scale = p.depth_scale;
+  return test::dressed(d, seed);
 }
 
 void print(const Registration& r) {
   const Evidence& e = r.evidence;
   std::printf(
       "  ok=%d stage=%s reason=%s path=%s lifted=%d coarse inl %zu/%zu rms %.2f | pts %zu it %d %s | inl %.3f rmse %.3f sig %.3f ratio "
-      "%.2f ovl %.2f lm %.2f/%.2f dR %.2f dt %.2f cells %d biased %d maxbias %.3f (z %.1f) chi2 %.2f spread %.2f | occluders %.0f "
+      "%.2f ovl %.2f lm %.2f/%.2f dR %.2f dt %.2f cells %d biased %d maxbias %.3f (z %.1f) chi2 %.2f spread %.2f | skin colour %d (%zu px, "
+      "spread %.4f) not skin %zu | occluders %.0f "
       "landmarks %.0f coarse %.0f fine %.1f verdict %.0f total %.0f "
       "ms\n",
       r.ok, r.stage.c_str(), r.reason.c_str(), r.camera_landmarks.path.c_str(), r.camera_landmarks.lifted, r.coarse.inlier_ids.size(),
       r.coarse.ids.size(), r.coarse.rms_mm, e.face_points, r.fine.iterations, r.fine.convergence.c_str(), e.inlier_fraction,
       e.inlier_rmse_mm, e.expected_sigma_mm, e.noise_ratio, e.overlap, e.landmark_residual_mm, e.landmark_residual_max_mm,
       e.fine_coarse_rotation_deg, e.fine_coarse_translation_mm, e.cells, e.biased_cells, e.max_cell_bias_mm, e.max_cell_bias_z, e.cell_chi2,
-      e.tre_spread_mm, 1e3 * r.timing.occluders_s, 1e3 * r.timing.landmarks_s, 1e3 * r.timing.coarse_s, 1e3 * r.timing.fine_s,
-      1e3 * r.timing.verdict_s, 1e3 * r.timing.total_s);
+      e.tre_spread_mm, r.skin_colour.valid, r.skin_colour.reference_pixels, r.skin_colour.spread, r.not_skin_pixels,
+      1e3 * r.timing.occluders_s, 1e3 * r.timing.landmarks_s, 1e3 * r.timing.coarse_s, 1e3 * r.timing.fine_s, 1e3 * r.timing.verdict_s,
+      1e3 * r.timing.total_s);
 }
 
 TEST(Register, PoseSetMeetsTheAccuracyTargets) {
@@ -273,6 +272,105 @@ TEST(Register, IntubatedCapturesRegister) {
   const Registration r = register_capture(s.model, simulate(other, options_for({30, 0, 550, 0.001, true}, 31)).frames[0], s.detector);
   print(r);
   EXPECT_FALSE(r.ok);
+}
+
+// Tape across the upper lip and cheeks, pads over both eyes, a drape to the chin, a tube: what
+// lies on the face is found by its colour against the forehead's (capture/skin_colour.hpp) and
+// left out of the crop, fine and the verdict's cells. Registered with max TRE < 1 mm.
+TEST(Register, TapedPaddedDrapedCapturesRegister) {
+  const auto& s = shared();
+  const auto& ct = test::prepared_ct();
+  const test::Dress cases[] = {
+      {0, 0, 0, 500, 1, DrapeEdge::kChin, true, true, true},
+      {30, 0, 0, 550, 1, DrapeEdge::kChin, true, true, true},
+      {-30, 0, 0, 550, 1, DrapeEdge::kChin, true, true, true},
+  };
+  for (const test::Dress& d : cases) {
+    const Simulation sim = simulate(ct.skin, test::dressed(d, 43));
+    const Registration r = register_capture(s.model, sim.frames[0], s.detector);
+    const TreStats tre = compute_tre(ct.tre_targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
+    std::printf("%s: path %s, not-skin px %zu, TRE max %.2f mm\n", test::describe(d).c_str(), r.camera_landmarks.path.c_str(),
+                r.not_skin_pixels, tre.max_mm);
+    print(r);
+    EXPECT_GT(r.not_skin_pixels, 1000u) << test::describe(d);
+    EXPECT_TRUE(r.ok) << test::describe(d) << ": " << r.reason;
+    EXPECT_LT(tre.max_mm, 1.0) << test::describe(d);
+  }
+}
+
+// Colours the skin-colour thresholds were not set on (they were set on white and beige tape,
+// white pads, a blue drape): tan paper tape with a green drape, black tape with a white drape
+// (without pads: with them, dlib finds no face) register; tape the colour of the skin cannot be told from it and stays in the crop, a
+// millimetre proud -- registered accurately or refused, never accepted wrong. A drape to the nose
+// tip hides the nose's lower half and the cheeks: registered accurately or refused.
+TEST(Register, UntunedColoursAndDrapeToTheNose) {
+  const auto& s = shared();
+  const auto& ct = test::prepared_ct();
+  struct Case {
+    test::Dress dress;
+    Vec3 tape, drape;  // < 0: the simulator's default
+    bool must_register;
+  };
+  const Vec3 none = Vec3::Constant(-1);
+  const Case cases[] = {
+      {{-20, 10, 0, 500, 1, DrapeEdge::kChin, true, true, true}, Vec3(205, 180, 150), Vec3(60, 140, 95), true},
+      // Black tape across the lip and cheeks: dlib finds no face in the colour frame (nor in the
+      // depth views), the surface search decides (today: refused, fine does not converge).
+      {{20, -5, 0, 550, 1, DrapeEdge::kChin, true, true, true}, Vec3(40, 40, 44), Vec3(235, 235, 230), false},
+      {{10, 0, 0, 500, 1, DrapeEdge::kChin, true, true, false}, Vec3(40, 40, 44), Vec3(235, 235, 230), true},
+      {{0, 0, 0, 500, 1, DrapeEdge::kChin, true, true, false}, Vec3(222, 174, 142), none, false},  // skin-coloured tape
+      {{0, 0, 0, 550, 1, DrapeEdge::kNose, true, true, true}, none, none, false},
+      {{25, 10, 0, 600, 1, DrapeEdge::kNose, true, true, false}, none, Vec3(60, 140, 95), false},
+  };
+  for (const Case& c : cases) {
+    SimulateOptions so = test::dressed(c.dress, 47);
+    so.tape_colour = c.tape;
+    so.drape_colour = c.drape;
+    const Simulation sim = simulate(ct.skin, so);
+    const Registration r = register_capture(s.model, sim.frames[0], s.detector);
+    const TreStats tre = compute_tre(ct.tre_targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
+    std::printf("%s, tape (%.0f %.0f %.0f): path %s, not-skin px %zu, TRE max %.2f mm\n", test::describe(c.dress).c_str(),
+                sim.scene.occluders.tape.colour.x(), sim.scene.occluders.tape.colour.y(), sim.scene.occluders.tape.colour.z(),
+                r.camera_landmarks.path.c_str(), r.not_skin_pixels, tre.max_mm);
+    print(r);
+    if (c.must_register) {
+      EXPECT_TRUE(r.ok) << test::describe(c.dress) << ": " << r.reason;
+      EXPECT_LT(tre.max_mm, 1.0) << test::describe(c.dress);
+    } else if (r.ok) {
+      EXPECT_LT(tre.max_mm, 1.5) << test::describe(c.dress);
+    }
+  }
+}
+
+// What the colour leaves out is decided before the fit, so a different head and a deformed face
+// under tape, pads and a drape keep the evidence that refuses them.
+TEST(Register, OccludedWrongHeadsAndDeformedFacesAreRefused) {
+  const auto& s = shared();
+  const auto& ct = test::prepared_ct();
+  const FaceFrame& f = s.model.region.frame;
+  const Mesh other = warp_head(ct.skin, ct.head_centre, Vec3(1.06, 0.95, 1.04), {f.origin + f.axes * Vec3(0, 50, 5)}, 3.0);
+  const Mesh stretched = warp_head(ct.skin, ct.head_centre, Vec3(1, 1, 1.05));
+  struct Case {
+    const char* what;
+    const Mesh* skin;
+    double deform_mm;
+    test::Dress dress;
+  };
+  const Case cases[] = {
+      {"another head", &other, 0, {0, 0, 0, 500, 1, DrapeEdge::kChin, true, true, true}},
+      {"another head", &other, 0, {30, 0, 0, 550, 1, DrapeEdge::kChin, true, true, true}},
+      {"head stretched 5 %", &stretched, 0, {15, -5, 0, 700, 1, DrapeEdge::kChin, true, true, true}},
+      {"skin moved 0.75 mm RMS", &ct.skin, 0.75, {15, -5, 0, 700, 1, DrapeEdge::kChin, true, true, true}},
+  };
+  for (const Case& c : cases) {
+    SimulateOptions so = test::dressed(c.dress, 7);
+    so.skin_deform_mm = c.deform_mm;
+    const Simulation sim = simulate(*c.skin, so);
+    const Registration r = register_capture(s.model, sim.frames[0], s.detector);
+    std::printf("%s, %s: not-skin px %zu\n", c.what, test::describe(c.dress).c_str(), r.not_skin_pixels);
+    print(r);
+    EXPECT_FALSE(r.ok) << c.what << ", " << test::describe(c.dress);
+  }
 }
 
 // The depth path: a blank colour frame (no light) still registers, from the depth surface.

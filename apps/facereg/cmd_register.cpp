@@ -70,6 +70,8 @@ nlohmann::json registration_json(const Registration& r, const CtModel& model, co
                   {"median_depth_mm", e.median_depth_mm},
                   {"face_points", e.face_points},
                   {"occluder_pixels", r.occluder_pixels},
+                  {"not_skin_pixels", r.not_skin_pixels},  // face-region pixels left out by their colour (tape, pads, drape)
+                  {"skin_colour_learned", r.skin_colour.valid},
                   {"correspondences", e.correspondences},
                   {"fine_converged", r.fine.converged},
                   {"fine_convergence", r.fine.convergence},

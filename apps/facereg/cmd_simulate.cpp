@@ -20,6 +20,7 @@ struct SimulateArgs {
   std::string out;
   bool flat_target = false;
   std::string tube_side = "chest", drape = "none";
+  std::vector<double> tape_colour, pad_colour, drape_colour;  // R,G,B when given
   SimulateOptions options;
   std::string bag;  // simulate --bag: a RealSense recording instead of the folder (bag_sim.hpp)
   BagSimOptions bag_options;
@@ -68,7 +69,8 @@ nlohmann::json occluders_json(const OccluderLayout& L) {
                    {"thickness_mm", p.thickness_mm},
                    {"width_mm", p.width_mm},
                    {"height_mm", p.height_mm},
-                   {"centres_ct", {vec_json(p.centres[0]), vec_json(p.centres[1])}}};
+                   {"centres_ct", {vec_json(p.centres[0]), vec_json(p.centres[1])}},
+                   {"colour", vec_json(p.colour)}};
   const DrapeLayout& d = L.drape;
   j["drape"] = {{"edge", to_string(d.edge)},
                 {"edge_z", d.edge_z},
@@ -76,7 +78,8 @@ nlohmann::json occluders_json(const OccluderLayout& L) {
                 {"fold_amplitude_mm", d.fold_amplitude_mm},
                 {"fold_wavelength_mm", d.fold_wavelength_mm},
                 {"fold_phases", d.fold_phases},
-                {"fold_angle_deg", d.fold_angle_deg}};
+                {"fold_angle_deg", d.fold_angle_deg},
+                {"colour", vec_json(d.colour)}};
   const HeadrestLayout& h = L.headrest;
   j["headrest"] = {{"present", h.present},   {"gap_mm", h.gap_mm},       {"width_mm", h.width_mm},
                    {"depth_mm", h.depth_mm}, {"height_mm", h.height_mm}, {"centres_ct", {vec_json(h.centres[0]), vec_json(h.centres[1])}}};
@@ -88,6 +91,12 @@ nlohmann::json occluders_json(const OccluderLayout& L) {
 int run_simulate(SimulateArgs& a) {
   a.options.tube_side = parse_tube_side(a.tube_side, "--tube-side");
   a.options.drape = parse_drape_edge(a.drape, "--drape");
+  auto colour = [](const std::vector<double>& v, Vec3& out) {
+    if (v.size() == 3) out = Vec3(v[0], v[1], v[2]);
+  };
+  colour(a.tape_colour, a.options.tape_colour);
+  colour(a.pad_colour, a.options.pad_colour);
+  colour(a.drape_colour, a.options.drape_colour);
   const auto t0 = std::chrono::steady_clock::now();
   validate(a.options);
   Mesh skin;
@@ -213,6 +222,11 @@ void add_simulate(CLI::App& app, Runner& run) {
   cmd->add_flag("--eye-pads", o.eye_pads, "Add gauze pads over the closed eyes");
   cmd->add_option("--drape", args->drape, "A drape over the face below the chin or the nose tip: none, chin or nose")
       ->capture_default_str();
+  cmd->add_option("--tape-colour", args->tape_colour, "Tape colour R,G,B (0-255; default drawn white or beige)")
+      ->expected(3)
+      ->delimiter(',');
+  cmd->add_option("--pad-colour", args->pad_colour, "Eye pad colour R,G,B (0-255; default white gauze)")->expected(3)->delimiter(',');
+  cmd->add_option("--drape-colour", args->drape_colour, "Drape colour R,G,B (0-255; default surgical blue)")->expected(3)->delimiter(',');
   cmd->add_flag("--headrest", o.headrest, "Add headrest / pin-clamp bars at the sides of the head");
   cmd->add_option("--noise-texture", o.noise_texture, "The noise sigma varies smoothly across the image within 1 +- this (0..0.9)")
       ->capture_default_str();

@@ -5,11 +5,13 @@
 // must accept the genuine rows (at the datasheet noise; at 2x the TRE spread may refuse a few)
 // and never accept a row with max TRE >= 2 mm.
 //
-//   build/bin/facereg_verdict_study [--no-search] [--datasheet-noise] [CT] > study.md   (CT default: data/sample/ct.nrrd)
+//   build/bin/facereg_verdict_study [--no-search] [--datasheet-noise] [--occluders] [CT] > study.md   (CT default: data/sample/ct.nrrd)
 //
 // --no-search: the landmark route alone (no landmark-free surface search after a refusal), so
 // that every row's TRE is that of the landmark pose the verdict judged. --datasheet-noise: the
-// noise model at the datasheet's sigma instead of the one measured on each capture.
+// noise model at the datasheet's sigma instead of the one measured on each capture. --occluders:
+// every capture also intubated, taped, eye-padded and draped to the chin (what the colour shows is
+// not skin is left out before fine: the refusals must not go with it).
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -48,11 +50,14 @@ struct Change {
 int main(int argc, char** argv) {
   std::string path = std::string(FACEREG_SOURCE_DIR) + "/data/sample/ct.nrrd";
   RegisterOptions options;
+  bool occluders = false;
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--no-search")
       options.surface_search = false;
     else if (std::string(argv[i]) == "--datasheet-noise")
       options.measure_noise = false;
+    else if (std::string(argv[i]) == "--occluders")
+      occluders = true;
     else
       path = argv[i];
   }
@@ -114,6 +119,10 @@ int main(int argc, char** argv) {
         so.skin_offset_mm = c.offset_mm;
         so.skin_deform_mm = c.deform_mm;
         so.skin_deform_wavelength_mm = c.wavelength_mm;
+        if (occluders) {
+          so.tube = so.tape = so.eye_pads = true;
+          so.drape = DrapeEdge::kChin;
+        }
         const Simulation sim = simulate(seen, so);
         const Registration r = register_capture(model, sim.frames[0], detector, options);
         const bool has_fine = r.ok || r.stage == "verdict";
@@ -121,8 +130,8 @@ int main(int argc, char** argv) {
         if (has_fine) t = compute_tre(targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
         const Evidence& e = r.evidence;
         char pose[96];
-        std::snprintf(pose, sizeof pose, "yaw %+.0f pitch %+.0f %.0f mm%s%s", p.yaw_deg, p.pitch_deg, p.distance_mm, p.tube ? " tube" : "",
-                      p.noise != 1 ? " noise 2x" : "");
+        std::snprintf(pose, sizeof pose, "yaw %+.0f pitch %+.0f %.0f mm%s%s", p.yaw_deg, p.pitch_deg, p.distance_mm,
+                      so.tube ? (occluders ? " tube tape pads drape" : " tube") : "", p.noise != 1 ? " noise 2x" : "");
         char tre[48] = "-";
         if (has_fine) std::snprintf(tre, sizeof tre, "%.2f / %.2f", t.mean_mm, t.max_mm);
         const std::string verdict = r.ok ? "ok" : "refused (" + (r.rule.empty() ? r.stage : r.rule) + ")";

@@ -49,4 +49,13 @@ FaceRegion face_region(const FaceFrame& frame) {
   return r;
 }
 
+FaceRegion forehead_region(const FaceFrame& frame) {
+  FaceRegion r = face_region(frame);
+  const double d = frame.interocular_mm;
+  r.u_half = 0.6 * d;
+  r.v_min = 0.45 * d;
+  r.v_max = 1.1 * d;
+  return r;
+}
+
 }  // namespace facereg

@@ -144,12 +144,30 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
     reg.stage = stage;
     reg.reason = why;
   };
-  // 3. Face points: every valid pixel whose coarse-mapped position lies in the CT face region.
+  // 3. Face points: every valid pixel whose coarse-mapped position lies in the CT face region,
+  // but not what its colour shows is not skin (tape, eye pads, a drape), judged against the skin
+  // colour of the forehead the coarse pose points at (skin_colour.hpp). Decided from the colour
+  // alone, before fine: nothing that merely misfits the CT is left out.
   auto t = Clock::now();
   const Rigid cam_to_ct0 = reg.coarse.ct_to_camera.inverse();
-  std::vector<Vec3> face;
+  const FaceRegion forehead = forehead_region(model.region.frame);
+  auto pixel = [&](const Vec3& p) -> Eigen::Vector2i { return cap.camera.project(p).array().round().cast<int>(); };
+  std::vector<Eigen::Vector2i> reference;
   for (const Vec3& p : points)
-    if (model.region.contains(cam_to_ct0 * p)) face.push_back(p);
+    if (forehead.contains(cam_to_ct0 * p)) reference.push_back(pixel(p));
+  reg.skin_colour = learn_skin_colour(cap, reference, o.skin_colour);
+  const Image<uint8_t> not_skin = find_not_skin(cap, reg.skin_colour, o.skin_colour);
+  std::vector<Vec3> face;
+  reg.not_skin_pixels = 0;
+  for (const Vec3& p : points) {
+    if (!model.region.contains(cam_to_ct0 * p)) continue;
+    const Eigen::Vector2i px = pixel(p);
+    if (not_skin.contains(px.x(), px.y()) && not_skin(px.x(), px.y())) {
+      ++reg.not_skin_pixels;
+      continue;
+    }
+    face.push_back(p);
+  }
   face = evenly_spaced(face, o.max_face_points);  // fine-stage time
   reg.face_points = face;
   std::vector<double> z;

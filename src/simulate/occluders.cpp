@@ -382,11 +382,13 @@ OccluderLayout layout_occluders(const Mesh& ct_skin, const SimulateOptions& o) {
   tape.thickness_mm = tape_thickness;
   tape.centre_z = f.mouth.z() + kUpperLipAboveMouthMm;
   tape.colour = tape_colour < 0.5 ? Vec3(240, 240, 236) : Vec3(226, 210, 182);  // white silk or beige fabric tape
+  if (o.tape_colour.minCoeff() >= 0) tape.colour = o.tape_colour;
 
   EyePadLayout& pads = L.eye_pads;
   pads.present = o.eye_pads;
   pads.thickness_mm = pad_thickness;
   pads.centres = f.eyes;
+  pads.colour = o.pad_colour.minCoeff() >= 0 ? o.pad_colour : Vec3(238, 238, 232);  // white gauze
 
   DrapeLayout& d = L.drape;
   d.edge = o.drape;
@@ -396,6 +398,7 @@ OccluderLayout layout_occluders(const Mesh& ct_skin, const SimulateOptions& o) {
   d.fold_wavelength_mm = fold_wavelength;
   d.fold_phases = phases;
   d.fold_angle_deg = fold_angle;
+  d.colour = o.drape_colour.minCoeff() >= 0 ? o.drape_colour : Vec3(55, 105, 165);  // surgical blue
 
   HeadrestLayout& h = L.headrest;
   h.present = o.headrest;

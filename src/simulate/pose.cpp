@@ -53,6 +53,8 @@ void validate(const SimulateOptions& o) {
   if (!(o.tube_diameter_mm == 0 || (o.tube_diameter_mm >= 5 && o.tube_diameter_mm <= 20)))
     bad("--tube-diameter must be 5..20 mm (0 = drawn in 9..12)");
   if (!(o.noise_texture >= 0 && o.noise_texture <= 0.9)) bad("--noise-texture must be 0..0.9");
+  for (const Vec3* c : {&o.tape_colour, &o.pad_colour, &o.drape_colour})
+    if (c->minCoeff() >= 0 && !(c->maxCoeff() <= 255)) bad("--tape-colour/--pad-colour/--drape-colour: components must be 0..255");
   // The deepest drape pixel must fit the 16-bit depth range.
   if (o.distance_mm + 1000 > 65535.0 * o.depth_scale * 1000.0) bad("--depth-scale too small for --distance: depth would overflow 16 bits");
 }

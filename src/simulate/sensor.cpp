@@ -107,8 +107,7 @@ Capture simulate_frame(const SimulatedScene& s, const SimulateOptions& o, int fr
   // reflectance, a little ambient, then per-channel sensor noise.
   const Vec3 light(0, -60, 0);
   const double ambient = 0.12;
-  const Vec3 skin(224, 172, 140), background(70, 125, 150), tube(205, 220, 228), hose(95, 145, 205), pad(238, 238, 232),
-      drape(55, 105, 165), headrest(72, 74, 80);
+  const Vec3 skin(224, 172, 140), background(70, 125, 150), tube(205, 220, 228), hose(95, 145, 205), headrest(72, 74, 80);
   auto albedo_of = [&](SceneLabel l) -> const Vec3& {
     switch (l) {
       case SceneLabel::kSkin:
@@ -120,9 +119,9 @@ Capture simulate_frame(const SimulatedScene& s, const SimulateOptions& o, int fr
       case SceneLabel::kTape:
         return s.occluders.tape.colour;
       case SceneLabel::kEyePad:
-        return pad;
+        return s.occluders.eye_pads.colour;
       case SceneLabel::kDrape:
-        return drape;
+        return s.occluders.drape.colour;
       case SceneLabel::kHeadrest:
         return headrest;
       case SceneLabel::kBackground:

@@ -38,4 +38,10 @@ struct FaceRegion {
 
 FaceRegion face_region(const FaceFrame& frame);
 
+// The forehead: |u| <= 0.6 d, v from 0.45 d to 1.1 d above the eyes -- above the brows and any
+// eye pad (they reach ~0.3 d), mostly below the hairline (~1.0-1.2 d; the median colour stands
+// while less than half is hair), far from tape and drapes. Where the capture's skin colour is
+// learned (capture/skin_colour.hpp). A scan cut above the brows leaves little of it.
+FaceRegion forehead_region(const FaceFrame& frame);
+
 }  // namespace facereg

@@ -8,6 +8,7 @@
 #include "facereg/capture/capture.hpp"
 #include "facereg/capture/depth_noise.hpp"
 #include "facereg/capture/occluders.hpp"
+#include "facereg/capture/skin_colour.hpp"
 #include "facereg/coarse/coarse.hpp"
 #include "facereg/coarse/surface_search.hpp"
 #include "facereg/face/camera_landmarks.hpp"
@@ -62,7 +63,8 @@ Capture fuse_frames(const std::vector<Capture>& frames);
 
 struct RegisterOptions {
   CameraLandmarkOptions landmarks;
-  OccluderOptions occluders;  // what stands off the face is removed before the crop and the search
+  OccluderOptions occluders;      // what stands off the face is removed before the crop and the search
+  SkinColourOptions skin_colour;  // what lies on the face and is not skin-coloured is left out of the crop
   CoarseOptions coarse;
   FineOptions fine;  // noise_sigma_mm is set from the noise model per capture
   VerdictThresholds verdict;
@@ -102,6 +104,8 @@ struct Registration {
   NoiseModel noise;
   std::vector<Vec3> face_points;      // camera mm, the cropped face points fine registered
   size_t occluder_pixels = 0;         // depth pixels find_occluders removed
+  SkinColour skin_colour;             // the capture's skin colour, learned on the forehead under the coarse pose
+  size_t not_skin_pixels = 0;         // face-region depth pixels left out of the crop by their colour
   DepthNoiseEstimate noise_estimate;  // the capture's own noise (when measure_noise)
   RegistrationTiming timing;
 };

@@ -93,6 +93,7 @@ struct EyePadLayout {
   double thickness_mm = 0;               // at the pad's centre; 40 % of it at its rim
   double width_mm = 48, height_mm = 36;  // an ellipse on the skin around each eye
   std::array<Vec3, 2> centres{Vec3::Zero(), Vec3::Zero()};
+  Vec3 colour = Vec3::Zero();  // RGB albedo
 };
 
 struct DrapeLayout {
@@ -101,7 +102,8 @@ struct DrapeLayout {
   double gap_mm = 0;  // least distance in front of the skin's anterior envelope
   double fold_amplitude_mm = 0, fold_wavelength_mm = 0;
   std::array<double, 4> fold_phases{0, 0, 0, 0};
-  double fold_angle_deg = 0;  // direction of the second fold family against the vertical
+  double fold_angle_deg = 0;   // direction of the second fold family against the vertical
+  Vec3 colour = Vec3::Zero();  // RGB albedo
 };
 
 struct HeadrestLayout {

@@ -46,6 +46,9 @@ struct SimulateOptions {
   bool eye_pads = false;               // gauze pads over the closed eyes
   DrapeEdge drape = DrapeEdge::kNone;  // a cloth over the face below the chin or the nose tip
   bool headrest = false;               // headrest / pin-clamp bars at the sides of the head
+  // Their colours (RGB albedo, 0-255); any component < 0 = the default: tape drawn white or
+  // beige, pads white gauze, the drape surgical blue (docs/simulator.md).
+  Vec3 tape_colour = Vec3::Constant(-1), pad_colour = Vec3::Constant(-1), drape_colour = Vec3::Constant(-1);
   // The depth noise sigma varies smoothly across the image within 1 +- noise_texture (a unit
   // that is noisier in one corner than another); 0 = uniform, as before.
   double noise_texture = 0;
