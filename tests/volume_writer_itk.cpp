@@ -4,8 +4,14 @@
 #include <cmath>
 #include <numeric>
 #include <random>
+#include <stdexcept>
 
+#include <cstdio>
+
+#include "gdcmAttribute.h"
+#include "gdcmReader.h"
 #include "gdcmTrace.h"
+#include "gdcmWriter.h"
 #include "itkGDCMImageIO.h"
 #include "itkImage.h"
 #include "itkImageFileWriter.h"
@@ -26,6 +32,15 @@ void set_geometry(Image* image, const GridData& g, int k) {
   image->SetOrigin(origin);
   image->SetSpacing(spacing);
   image->SetDirection(d);
+}
+
+// A text value (DS, UI...) padded to the even length DICOM wants.
+void set_text(gdcm::DataSet& ds, const gdcm::Tag& tag, gdcm::VR vr, std::string value) {
+  if (value.size() % 2) value += vr == gdcm::VR::UI ? '\0' : ' ';
+  gdcm::DataElement e(tag);
+  e.SetVR(vr);
+  e.SetByteValue(value.data(), static_cast<uint32_t>(value.size()));
+  ds.Replace(e);
 }
 
 }  // namespace
@@ -71,6 +86,34 @@ void write_dicom_series(const GridData& g, const std::string& dir, const std::st
     writer->SetFileName(dir + "/s" + std::to_string(names[k]) + ".dcm");
     writer->Update();
   }
+}
+
+void copy_dicom_slice_shifted(const std::string& from, const std::string& to, double shift_mm) {
+  gdcm::Reader reader;
+  reader.SetFileName(from.c_str());
+  if (!reader.Read()) throw std::runtime_error(from + ": not readable");
+  gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+  gdcm::Attribute<0x0020, 0x0032> ipp;
+  ipp.SetFromDataSet(ds);
+  gdcm::Attribute<0x0020, 0x0037> iop;
+  iop.SetFromDataSet(ds);
+  const double r[3] = {iop.GetValue(0), iop.GetValue(1), iop.GetValue(2)}, c[3] = {iop.GetValue(3), iop.GetValue(4), iop.GetValue(5)};
+  const double n[3] = {r[1] * c[2] - r[2] * c[1], r[2] * c[0] - r[0] * c[2], r[0] * c[1] - r[1] * c[0]};
+  // Written as text (DS) here: GDCM's own DS formatting trips -Wstringop-truncation in its header.
+  char position[96];
+  std::snprintf(position, sizeof position, "%.4f\\%.4f\\%.4f", ipp.GetValue(0) + shift_mm * n[0], ipp.GetValue(1) + shift_mm * n[1],
+                ipp.GetValue(2) + shift_mm * n[2]);
+  set_text(ds, gdcm::Tag(0x0020, 0x0032), gdcm::VR::DS, position);
+  const gdcm::Tag sop_tag(0x0008, 0x0018);
+  const gdcm::ByteValue* old_uid = ds.GetDataElement(sop_tag).GetByteValue();
+  std::string uid = old_uid ? std::string(old_uid->GetPointer(), old_uid->GetLength()) : "2.25.1";
+  while (!uid.empty() && (uid.back() == '\0' || uid.back() == ' ')) uid.pop_back();
+  uid += ".9";
+  set_text(ds, sop_tag, gdcm::VR::UI, uid);
+  gdcm::Writer writer;
+  writer.SetFile(reader.GetFile());
+  writer.SetFileName(to.c_str());
+  if (!writer.Write()) throw std::runtime_error(to + ": cannot write");
 }
 
 void write_volume_file(const GridData& g, const std::string& path) {

@@ -19,6 +19,11 @@ struct GridData {
 // RescaleIntercept -1024), named from a seeded shuffle so that name order says nothing.
 void write_dicom_series(const GridData& grid, const std::string& dir, const std::string& series_uid, unsigned shuffle_seed);
 
+// A copy of one DICOM slice file moved `shift_mm` along its slice normal (ImagePositionPatient
+// changed, a new SOPInstanceUID), every other tag kept: a slice of the same series at another
+// place, as a second reconstruction exported under the same series UID would be.
+void copy_dicom_slice_shifted(const std::string& from, const std::string& to, double shift_mm);
+
 // One volume file (.nrrd/.mha/.nii...), float HU; size[2] == 1 writes a 2D image.
 void write_volume_file(const GridData& grid, const std::string& path);
 

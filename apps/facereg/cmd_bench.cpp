@@ -1,12 +1,12 @@
 // facereg bench: the published method's Tables 1 and 2 reproduced side by side with facereg,
 // the PCL keypoint baselines and the fine-stage duel, on a fixed sweep of simulated captures.
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 
 #include "commands.hpp"
 #include "facereg/core/error.hpp"
+#include "facereg/core/output_file.hpp"
 
 #ifdef FACEREG_HAVE_BASELINES
 #include "facereg/baselines/bench.hpp"
@@ -22,18 +22,15 @@ struct BenchArgs {
 };
 
 #ifdef FACEREG_HAVE_BASELINES
-void write_file(const std::filesystem::path& path, const std::string& text) {
-  std::ofstream f(path);
-  if (!f || !(f << text)) throw InputError(path.string() + ": cannot write");
-}
+void write_file(const std::filesystem::path& path, const std::string& text) { write_text_atomically(path.string(), text); }
 
 int run_bench(const BenchArgs& a) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (!fs::exists(a.ct, ec)) throw InputError(a.ct + ": no such file or folder (fetch it with scripts/fetch_sample.sh or pass --ct)");
   if (!a.out.empty()) {
-    fs::create_directories(a.out, ec);
-    if (ec) throw InputError(a.out + ": cannot create the folder (" + ec.message() + ")");
+    make_output_folder(a.out, "--out");
+    for (const char* name : {"bench.md", "bench.csv", "bench_runs.csv"}) remove_output((fs::path(a.out) / name).string());
   }
   bench::BenchOptions o;
   o.ct_path = a.ct;

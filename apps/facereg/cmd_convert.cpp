@@ -1,12 +1,13 @@
 // facereg convert: a RealSense .bag -> the Open3D capture folder (depth aligned to colour), so
 // every tool that reads folders can use the recording; bag.json beside it says what was read.
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "facereg/capture/bag.hpp"
+#include "facereg/capture/capture.hpp"
 #include "facereg/core/error.hpp"
+#include "facereg/core/output_file.hpp"
 
 namespace facereg::cli {
 namespace {
@@ -29,12 +30,18 @@ nlohmann::json camera_json(const StreamCamera& c) {
 }
 
 int run_convert(const ConvertArgs& a) {
+  // The folder holds this recording's frames only, even when this run fails (a used folder's
+  // extra frames would be fused by --frames).
+  make_output_folder(a.out, "--out");
+  remove_output((std::filesystem::path(a.out) / "bag.json").string());
+  clear_capture(a.out);
   const BagReader bag(a.bag);
   const int available = bag.frames();
   const int count = a.frames > 0 ? a.frames : available - a.start;
-  if (a.start >= available || count < 1 || a.start + count > available)
-    throw InputError(a.bag + ": frames " + std::to_string(a.start) + ".." + std::to_string(a.start + std::max(count, 1) - 1) +
-                     " requested but the bag holds " + std::to_string(available) + " depth frames");
+  if (a.start >= available || count < 1 || static_cast<long long>(a.start) + count > available)
+    throw InputError(a.bag + ": frames " + std::to_string(a.start) + ".." +
+                     std::to_string(static_cast<long long>(a.start) + std::max(count, 1) - 1) + " requested but the bag holds " +
+                     std::to_string(available) + " depth frames");
   nlohmann::json frames = nlohmann::json::array();
   for (int f = 0; f < count; ++f) {
     write_capture(a.out, bag.read(a.start + f), f);
@@ -62,9 +69,7 @@ int run_convert(const ConvertArgs& a) {
                             {"color_frames", i.color_times_s.size()},
                             {"frames", frames}};
   const std::string path = (std::filesystem::path(a.out) / "bag.json").string();
-  std::ofstream out(path);
-  out << j.dump(2) << "\n";
-  if (!out) throw InputError(path + ": cannot write");
+  write_text_atomically(path, j.dump(2) + "\n");
   progress("convert", "wrote " + std::to_string(count) + " frame(s) of " + a.bag + " to " + a.out);
   return 0;
 }
@@ -77,8 +82,8 @@ void add_convert(CLI::App& app, Runner& run) {
   cmd->add_option("--bag", args->bag, "RealSense .bag recording (RealSense Viewer, librealsense recorder, facereg simulate --bag)")
       ->required();
   cmd->add_option("--out", args->out, "Capture folder to write (camera_intrinsic.json, color/, depth/, bag.json)")->required();
-  cmd->add_option("--frames", args->frames, "Convert N depth frames (default: all from --start)")->check(CLI::PositiveNumber);
-  cmd->add_option("--start", args->start, "First depth frame (0-based)")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--frames", args->frames, "Convert N depth frames (default: all from --start)")->check(kFrameCount);
+  cmd->add_option("--start", args->start, "First depth frame (0-based)")->check(kFrameIndex)->capture_default_str();
   cmd->callback([&run, args] { run = [args] { return guarded("convert", [args] { return run_convert(*args); }); }; });
 }
 

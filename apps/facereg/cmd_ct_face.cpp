@@ -1,12 +1,12 @@
 // facereg ct-face: CT or MR in, skin surface and face landmarks (LPS mm) out.
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <future>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "facereg/core/error.hpp"
+#include "facereg/core/output_file.hpp"
 #include "facereg/face/ct_face.hpp"
 #include "facereg/skin/mesh_io.hpp"
 #include "facereg/skin/skin.hpp"
@@ -28,15 +28,10 @@ nlohmann::json vec(const Vec3& v) { return {v.x() + 0.0, v.y() + 0.0, v.z() + 0.
 int run_ct_face(const CtFaceArgs& args) {
   const auto t_start = Clock::now();
   const std::string cmd = "ct-face";
-  std::error_code ec;
-  std::filesystem::create_directories(args.out, ec);
-  if (ec || !std::filesystem::is_directory(args.out)) throw InputError(args.out + ": cannot create the output folder");
-  // Loading dlib's 95 MB landmark model takes about a second: it runs alongside the volume
-  // reading and the skin extraction.
+  make_output_folder(args.out, "--out");
+  // A run that fails or refuses leaves no earlier run's model behind.
+  for (const char* name : {"skin.ply", "face.png", "ct_face.json"}) remove_output((std::filesystem::path(args.out) / name).string());
   auto t = Clock::now();
-  std::future<std::unique_ptr<FaceDetector>> detector_future =
-      std::async(std::launch::async, [] { return std::make_unique<FaceDetector>(); });
-
   progress(cmd, "reading " + args.ct);
   VolumeReadInfo info;
   VolumeReadOptions read_options;
@@ -44,24 +39,28 @@ int run_ct_face(const CtFaceArgs& args) {
   const Volume volume = read_volume(args.ct, read_options, &info);
   const double read_s = since(t);
   if (!info.note.empty()) progress(cmd, info.note);
+  // Loading dlib's 95 MB landmark model takes about a second: it runs alongside the skin
+  // extraction (after the volume is read, so that an unreadable one is reported at once).
+  std::future<std::unique_ptr<FaceDetector>> detector_future =
+      std::async(std::launch::async, [] { return std::make_unique<FaceDetector>(); });
 
   t = Clock::now();
   progress(cmd, "extracting the skin");
   SkinInfo skin_info;
-  const Mesh skin = extract_skin(volume, {}, &skin_info);
+  const Mesh skin = naming(args.ct, [&] { return extract_skin(volume, {}, &skin_info); });
   const double skin_s = since(t);
 
   t = Clock::now();
   const std::unique_ptr<FaceDetector> detector = detector_future.get();
   const double model_wait_s = since(t);
   progress(cmd, "finding the face");
-  CtFace face = find_ct_face(skin, *detector);
+  CtFace face = naming(args.ct, [&] { return find_ct_face(skin, *detector); });
   const auto places = drop_landmarks_at_field_edge(face.landmarks, volume);
   const std::string modality = head_modality(info.modality, skin_info);
 
   t = Clock::now();
   const std::filesystem::path out(args.out);
-  write_ply(skin, (out / "skin.ply").string());
+  write_atomically((out / "skin.ply").string(), [&](const std::string& temporary) { write_ply(skin, temporary); });
   save_face_picture(face, (out / "face.png").string());
   nlohmann::json j;
   j["ct"] = args.ct;
@@ -127,9 +126,7 @@ int run_ct_face(const CtFaceArgs& args) {
                    {"lift", face.timing.lift_s},
                    {"write", since(t)},
                    {"total", since(t_start)}};
-  std::ofstream json_out(out / "ct_face.json");
-  json_out << j.dump(2) << "\n";
-  if (!json_out) throw InputError((out / "ct_face.json").string() + ": cannot write");
+  write_text_atomically((out / "ct_face.json").string(), j.dump(2) + "\n");  // last: the model is complete once it is there
   const int valid = face.landmarks.valid_count();
   progress(cmd, modality + ", skin level " + std::to_string(skin_info.iso_hu) + (skin_info.hounsfield ? " HU" : "") +
                     "; face found (score " + std::to_string(face.detector_score) + "), " + std::to_string(valid) +

@@ -6,6 +6,7 @@
 
 #include "commands.hpp"
 #include "facereg/core/error.hpp"
+#include "facereg/core/output_file.hpp"
 #include "facereg/evaluate/evaluate.hpp"
 #include "facereg/skin/skin.hpp"
 #include "facereg/volume/read_volume.hpp"
@@ -21,13 +22,14 @@ struct EvaluateArgs {
 nlohmann::json read_json(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot read");
+  nlohmann::json j;
   try {
-    nlohmann::json j;
     in >> j;
-    return j;
   } catch (const std::exception&) {
     throw InputError(path + ": not valid JSON");
   }
+  if (!j.is_object()) throw InputError(path + ": not a JSON object");
+  return j;
 }
 
 Rigid read_rigid(const nlohmann::json& j, const std::string& path) {
@@ -52,13 +54,16 @@ int run_evaluate(const EvaluateArgs& a) {
   const nlohmann::json reg = read_json(a.registration);
   const nlohmann::json truth = read_json(a.truth);
   const Rigid t_true = read_rigid(truth, a.truth);
-  if (reg.value("status", "") != "ok")
-    throw Refusal("the registration failed (" + reg.value("reason", std::string("no reason given")) + "): nothing to evaluate");
+  if (!reg.contains("status") || !reg["status"].is_string()) throw InputError(a.registration + ": no \"status\" (not a registration.json)");
+  if (reg["status"] != "ok") {
+    const std::string reason = reg.contains("reason") && reg["reason"].is_string() ? reg["reason"].get<std::string>() : "no reason given";
+    throw Refusal(a.registration + ": the registration failed (" + reason + "): nothing to evaluate");
+  }
   const Rigid t_est = read_rigid(reg, a.registration);
 
   const Volume ct = read_volume(a.ct);
   TreTargetOptions to;
-  to.iso_hu = static_cast<float>(auto_skin_iso_hu(ct));
+  to.iso_hu = static_cast<float>(naming(a.ct, [&] { return auto_skin_iso_hu(ct); }));
   const auto targets = tre_targets(ct, to);
   if (targets.empty()) throw InputError(a.ct + ": no voxel lies 25 mm inside the head");
   const TreStats s = compute_tre(targets, t_est, t_true);
@@ -77,9 +82,7 @@ int run_evaluate(const EvaluateArgs& a) {
   j["translation_error_mm"] = s.translation_error_mm;
   j["translation_note"] = "|T_est c - T_true c| at the targets' centroid c";
   const std::string out = a.out.empty() ? (std::filesystem::path(a.registration).parent_path() / "evaluation.json").string() : a.out;
-  std::ofstream f(out);
-  f << j.dump(2) << "\n";
-  if (!f) throw InputError(out + ": cannot write");
+  write_text_atomically(out, j.dump(2) + "\n");
   std::printf("TRE over %zu targets: mean %.3f mm, median %.3f mm, max %.3f mm; rotation error %.3f deg, translation error %.3f mm\n",
               s.targets, s.mean_mm, s.median_mm, s.max_mm, s.rotation_error_deg, s.translation_error_mm);
   return 0;

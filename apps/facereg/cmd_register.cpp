@@ -3,13 +3,13 @@
 // Exit 0 ok, 3 refused (status "failed", no transform), 2 unusable input.
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <future>
 #include <nlohmann/json.hpp>
 #include <optional>
 
 #include "commands.hpp"
 #include "facereg/core/error.hpp"
+#include "facereg/core/output_file.hpp"
 #include "facereg/face/ct_face.hpp"
 #include "facereg/pipeline/load_capture.hpp"
 #include "facereg/pipeline/register.hpp"
@@ -110,45 +110,88 @@ nlohmann::json registration_json(const Registration& r, const CtModel& model, co
   return j;
 }
 
+namespace fs = std::filesystem;
+
+// What a run writes into --out besides the Slicer files (navigation_outputs.hpp).
+constexpr const char* kRegisterFiles[] = {"registration.json", "report.html", "registered.ply"};
+
+// Before anything can fail: no earlier run's result may stay beside this run's.
+void clear_register_outputs(const std::string& out) {
+  for (const char* name : kRegisterFiles) remove_output((fs::path(out) / name).string());
+  clear_navigation_outputs(out);
+}
+
+// A refusal before there is a registration (the CT model cannot be made): registration.json
+// still says so, as for every exit 3.
+void write_early_refusal(const RegisterArgs& a, const std::string& json_path, const std::string& reason) {
+  const nlohmann::json j = {{"status", "failed"},
+                            {"reason", reason},
+                            {"failed_stage", "ct_model"},
+                            {"failed_rule", "ct_face"},
+                            {"capture", {{"path", a.capture}}},
+                            {"ct", a.ct_model.empty() ? a.ct : a.ct_model}};
+  write_text_atomically(json_path, j.dump(2) + "\n");
+}
+
+// Writes `write`'s files or none: on failure every output of this run is removed again, so a
+// half set (a transform file without its registration.json) never stays.
+void write_all_or_none(const std::string& out, const std::function<void()>& write) {
+  try {
+    write();
+  } catch (const InputError&) {
+    try {
+      clear_register_outputs(out);
+    } catch (const InputError&) {  // the first failure is the one to report
+    }
+    throw;
+  }
+}
+
 int run_register(const RegisterArgs& a) {
   const auto t0 = Clock::now();
-  namespace fs = std::filesystem;
-  clear_navigation_outputs(a.out);
-  // The 95 MB landmark model loads while the CT and the capture are read.
-  auto detector_future = std::async(std::launch::async, [] { return std::make_unique<FaceDetector>(); });
-
+  make_output_folder(a.out, "--out");
+  clear_register_outputs(a.out);
+  const std::string json_path = (fs::path(a.out) / "registration.json").string();
   auto t = Clock::now();
   // --frames N fuses the first N frames; --frame N reads that one (folder or .bag alike).
   const LoadedCapture loaded = load_capture(a.capture, a.frames > 0 ? 0 : a.frame, a.frames);
   const Capture& cap = loaded.capture;
   const int n = loaded.frames_fused;
   const double capture_s = since(t);
+  // The 95 MB landmark model loads while the CT model is read; a capture that cannot be read
+  // is reported before (a pending load would hold up the exit by a second).
+  auto detector_future = std::async(std::launch::async, [] { return std::make_unique<FaceDetector>(); });
 
   t = Clock::now();
   CtModel model;
   std::unique_ptr<FaceDetector> detector;
   std::optional<Volume> ct_volume;  // for the report's slices
   double ct_read_s = 0, skin_s = 0, ct_face_s = 0;
-  if (!a.ct_model.empty()) {
-    model = load_ct_model(a.ct_model);
-    if (!a.no_report) ct_volume = model_ct_volume(a.ct_model);
-    detector = detector_future.get();
-  } else {
-    progress("register", "preparing the CT " + a.ct);
-    VolumeReadInfo read_info;
-    const Volume& ct = ct_volume.emplace(read_volume(a.ct, {}, &read_info));
-    ct_read_s = since(t);
-    auto ts = Clock::now();
-    SkinInfo skin_info;
-    Mesh skin = extract_skin(ct, {}, &skin_info);
-    skin_s = since(ts);
-    detector = detector_future.get();
-    ts = Clock::now();
-    CtFace face = find_ct_face(skin, *detector);
-    drop_landmarks_at_field_edge(face.landmarks, ct);
-    ct_face_s = since(ts);
-    model = make_ct_model(std::move(skin), face.landmarks);
-    set_volume_facts(model, read_info, skin_info);
+  try {
+    if (!a.ct_model.empty()) {
+      model = naming(a.ct_model, [&] { return load_ct_model(a.ct_model); });
+      if (!a.no_report) ct_volume = model_ct_volume(a.ct_model);
+      detector = detector_future.get();
+    } else {
+      progress("register", "preparing the CT " + a.ct);
+      VolumeReadInfo read_info;
+      const Volume& ct = ct_volume.emplace(read_volume(a.ct, {}, &read_info));
+      ct_read_s = since(t);
+      auto ts = Clock::now();
+      SkinInfo skin_info;
+      Mesh skin = naming(a.ct, [&] { return extract_skin(ct, {}, &skin_info); });
+      skin_s = since(ts);
+      detector = detector_future.get();
+      ts = Clock::now();
+      CtFace face = naming(a.ct, [&] { return find_ct_face(skin, *detector); });
+      drop_landmarks_at_field_edge(face.landmarks, ct);
+      ct_face_s = since(ts);
+      model = naming(a.ct, [&] { return make_ct_model(std::move(skin), face.landmarks); });
+      set_volume_facts(model, read_info, skin_info);
+    }
+  } catch (const Refusal& e) {
+    write_early_refusal(a, json_path, e.what());
+    throw Refusal(std::string(e.what()) + " (" + json_path + ")");
   }
   const double ct_s = since(t);
 
@@ -156,7 +199,6 @@ int run_register(const RegisterArgs& a) {
   ro.frames = n;
   const Registration r = register_capture(model, cap, *detector, ro);
 
-  fs::create_directories(a.out);
   nlohmann::json j = registration_json(r, model, a, loaded);
   add_report_fields(j, r, model, ro.verdict);
   j["timing_s"] = {{"read_capture", capture_s},
@@ -173,25 +215,23 @@ int run_register(const RegisterArgs& a) {
                    {"verdict", r.timing.verdict_s},
                    {"registration", r.timing.total_s},
                    {"total", since(t0)}};
-  const std::string json_path = (fs::path(a.out) / "registration.json").string();
-  std::ofstream out(json_path);
-  out << j.dump(2) << "\n";
-  if (!out) throw InputError(json_path + ": cannot write");
-  const fs::path report_path = fs::path(a.out) / "report.html";
-  if (a.no_report)
-    fs::remove(report_path);  // no stale page beside this result
-  else
-    write_report(report_path.string(), j, {&model.skin, model.landmarks, ct_volume ? &*ct_volume : nullptr, &cap});
+  // registration.json goes last: once it is there, the files it speaks for are complete.
+  write_all_or_none(a.out, [&] {
+    if (r.ok) {
+      Mesh cloud;
+      const Rigid cam_to_ct = r.ct_to_camera.inverse();
+      for (const auto& p : r.face_points) cloud.vertices.push_back((cam_to_ct * p).cast<float>());
+      write_atomically((fs::path(a.out) / "registered.ply").string(), [&](const std::string& temporary) { write_ply(cloud, temporary); });
+      write_navigation_outputs(r, a.out);
+    }
+    if (!a.no_report)
+      write_report((fs::path(a.out) / "report.html").string(), j, {&model.skin, model.landmarks, ct_volume ? &*ct_volume : nullptr, &cap});
+    write_text_atomically(json_path, j.dump(2) + "\n");
+  });
   if (!r.ok) {
-    fs::remove(fs::path(a.out) / "registered.ply");  // no stale result beside a refusal
     send_to_navigation(a.nav, r, json_path + " written (status failed)");
-    throw Refusal(r.reason + " (" + json_path + ")");
+    throw Refusal(a.capture + ": " + r.reason + " (" + json_path + ")");
   }
-  Mesh cloud;
-  const Rigid cam_to_ct = r.ct_to_camera.inverse();
-  for (const auto& p : r.face_points) cloud.vertices.push_back((cam_to_ct * p).cast<float>());
-  write_ply(cloud, (fs::path(a.out) / "registered.ply").string());
-  write_navigation_outputs(r, a.out);
   // The jackknife spread is the capture's own estimate of how far points inside the head may be off.
   std::printf(
       "status ok (%s): rmse %.3f mm (expected noise %.3f mm), inliers %.1f %%, overlap %.1f %%, %d iterations, "
@@ -214,8 +254,8 @@ void add_register(CLI::App& app, Runner& run) {
   cmd->add_option("--capture", args->capture, "Capture folder (camera_intrinsic.json, color/, depth/) or RealSense .bag recording")
       ->required();
   cmd->add_option("--out", args->out, "Output folder")->required();
-  auto* frame = cmd->add_option("--frame", args->frame, "Frame to register (0-based)")->check(CLI::NonNegativeNumber);
-  auto* frames = cmd->add_option("--frames", args->frames, "Fuse the first N frames (per-pixel median depth)")->check(CLI::PositiveNumber);
+  auto* frame = cmd->add_option("--frame", args->frame, "Frame to register (0-based)")->check(kFrameIndex);
+  auto* frames = cmd->add_option("--frames", args->frames, "Fuse the first N frames (per-pixel median depth)")->check(kFrameCount);
   frame->excludes(frames);
   add_navigation_options(*cmd, args->nav);
   cmd->add_flag("--no-report", args->no_report, "Skip report.html (the HTML page of the result, see facereg report)");

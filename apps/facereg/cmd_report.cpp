@@ -21,7 +21,18 @@ int run_report(const ReportArgs& a) {
   if (!in) throw InputError(a.registration + ": cannot read");
   const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
   if (j.is_discarded() || !j.is_object()) throw InputError(a.registration + ": not valid JSON");
-  const ReportSources sources = load_report_sources(j);
+  const ReportSources sources = [&] {
+    try {
+      return load_report_sources(j);
+    } catch (const nlohmann::json::exception&) {
+      throw InputError(a.registration + ": a field has the wrong type (not a registration.json written by facereg register)");
+    } catch (const InputError& e) {
+      // The library names the file "registration.json"; the line names the one given.
+      const std::string what = e.what(), generic = "registration.json: ";
+      if (what.rfind(generic, 0) != 0) throw;
+      throw InputError(a.registration + ": " + what.substr(generic.size()));
+    }
+  }();
   const std::string out = a.out.empty() ? (fs::path(a.registration).parent_path() / "report.html").string() : a.out;
   write_report(out, j, sources.scene());
   std::printf("%s\n", out.c_str());

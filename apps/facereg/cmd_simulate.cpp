@@ -1,12 +1,12 @@
 // facereg simulate: what a RealSense D415 would capture of the CT's patient, with the truth.
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "facereg/capture/capture.hpp"
 #include "facereg/core/error.hpp"
+#include "facereg/core/output_file.hpp"
 #include "facereg/simulate/bag_sim.hpp"
 #include "facereg/simulate/simulate.hpp"
 #include "facereg/skin/skin.hpp"
@@ -86,6 +86,11 @@ nlohmann::json occluders_json(const OccluderLayout& L) {
 }
 
 int run_simulate(SimulateArgs& a) {
+  // A used folder keeps none of its old frames or truth, even when this run fails: --frames
+  // would fuse old frames with new ones, and an old truth would score the wrong capture.
+  make_output_folder(a.out, "--out");
+  remove_output((std::filesystem::path(a.out) / "ground_truth.json").string());
+  if (a.bag.empty()) clear_capture(a.out);
   a.options.tube_side = parse_tube_side(a.tube_side, "--tube-side");
   a.options.drape = parse_drape_edge(a.drape, "--drape");
   const auto t0 = std::chrono::steady_clock::now();
@@ -101,7 +106,7 @@ int run_simulate(SimulateArgs& a) {
     const Volume volume = read_volume(a.ct, {}, &vinfo);
     progress("simulate", "extracting the skin");
     SkinInfo sinfo;
-    skin = extract_skin(volume, {}, &sinfo);
+    skin = naming(a.ct, [&] { return extract_skin(volume, {}, &sinfo); });
     skin_json = {{"level", sinfo.iso_hu},
                  {"units", sinfo.hounsfield ? "HU" : "volume units (not HU)"},
                  {"modality", head_modality(vinfo.modality, sinfo)},
@@ -112,8 +117,6 @@ int run_simulate(SimulateArgs& a) {
   const Simulation sim = a.bag.empty() ? simulate(skin, a.options) : write_simulated_bag(a.bag, skin, a.options, a.bag_options);
   if (a.bag.empty())
     for (int f = 0; f < static_cast<int>(sim.frames.size()); ++f) write_capture(a.out, sim.frames[f], f);
-  else
-    std::filesystem::create_directories(a.out);  // for ground_truth.json: the frames are in the bag
 
   const SimulateOptions& o = a.options;
   const PinholeCamera& cam = sim.scene.camera;
@@ -177,9 +180,7 @@ int run_simulate(SimulateArgs& a) {
                   {0.0, 0.0, 0.0, 1.0}}}};
   }
   const std::string gt = (std::filesystem::path(a.out) / "ground_truth.json").string();
-  std::ofstream out(gt);
-  out << j.dump(2) << "\n";
-  if (!out) throw InputError(gt + ": cannot write");
+  write_text_atomically(gt, j.dump(2) + "\n");
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   progress("simulate", "wrote " + a.out + " (" + std::to_string(o.frames) + " frame(s), " + std::to_string(secs).substr(0, 5) + " s)");
   return 0;

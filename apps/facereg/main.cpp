@@ -1,5 +1,6 @@
 // facereg: one executable, one subcommand per job. Thin: parse, call the library, write
 // results. Exit 2 = bad usage or unreadable input, 3 = input fine but result refused.
+#include <filesystem>
 #include <iostream>
 
 #include "commands.hpp"
@@ -22,6 +23,15 @@ int guarded(const std::string& command, const std::function<int()>& body) {
   }
 }
 
+void make_output_folder(const std::string& dir, const std::string& flag) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (dir.empty()) throw InputError(flag + ": no folder given");
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) throw InputError(dir + ": not a folder (" + flag + " names an existing file)");
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir, ec)) throw InputError(dir + ": cannot create the output folder (" + flag + ")");
+}
+
 void progress(const std::string& command, const std::string& message) { std::cerr << "facereg " << command << ": " << message << "\n"; }
 
 }  // namespace facereg::cli
@@ -29,6 +39,8 @@ void progress(const std::string& command, const std::string& message) { std::cer
 int main(int argc, char** argv) {
   CLI::App app{"facereg: register a face RGB-D capture to the patient's CT"};
   app.require_subcommand(1);
+  // A usage error is one line, as every other error (CLI11's default adds a second about --help).
+  app.failure_message([](const CLI::App*, const CLI::Error& e) { return "facereg: " + std::string(e.what()) + " (see --help)\n"; });
   facereg::cli::Runner run;
   facereg::cli::add_ct_face(app, run);
   facereg::cli::add_simulate(app, run);

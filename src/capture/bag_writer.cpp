@@ -12,6 +12,7 @@
 
 #include "facereg/capture/bag.hpp"
 #include "facereg/core/error.hpp"
+#include "facereg/core/output_file.hpp"
 #include "realsense_msgs.hpp"
 
 namespace facereg {
@@ -64,12 +65,12 @@ sensor_msgs::Image image_message(const Image<T>& image, const ros::Time& t, uint
 
 }  // namespace
 
-void write_bag(const std::string& path, const BagRecording& rec) {
-  if (rec.depth.size() != rec.color.size() || rec.depth.size() != rec.times_s.size() || rec.depth.empty())
-    throw InputError(path + ": a recording needs as many depth and colour frames as times, and at least one");
-  console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_NONE);
+namespace {
+
+// The recording into `file` (the temporary of `path`, which the messages name).
+void write_bag_file(const std::string& path, const std::string& file, const BagRecording& rec) {
   try {
-    rosbag::Bag bag(path, rosbag::bagmode::Write);
+    rosbag::Bag bag(file, rosbag::bagmode::Write);
     bag.setCompression(rosbag::compression::LZ4);
     const ros::Time info_time = ros::TIME_MIN;  // librealsense writes static information at the first instant
     std_msgs::UInt32 version;
@@ -111,6 +112,15 @@ void write_bag(const std::string& path, const BagRecording& rec) {
   } catch (const std::exception& e) {
     throw InputError(path + ": cannot write the bag (" + e.what() + ")");
   }
+}
+
+}  // namespace
+
+void write_bag(const std::string& path, const BagRecording& rec) {
+  if (rec.depth.size() != rec.color.size() || rec.depth.size() != rec.times_s.size() || rec.depth.empty())
+    throw InputError(path + ": a recording needs as many depth and colour frames as times, and at least one");
+  console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_NONE);
+  write_atomically(path, [&](const std::string& temporary) { write_bag_file(path, temporary, rec); });
 }
 
 }  // namespace facereg

@@ -14,9 +14,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 
 #include "facereg/core/error.hpp"
+#include "facereg/core/output_file.hpp"
 
 namespace facereg {
 namespace {
@@ -36,13 +38,14 @@ std::string lower(std::string s) {
   return s;
 }
 
-// Regular files in `dir` with one of `exts` (lower-case, with dot), sorted by name.
+// Regular files in `dir` with one of `exts` (lower-case, with dot), sorted by name; not the
+// temporaries of an interrupted write (output_file.hpp).
 std::vector<fs::path> list_files(const fs::path& dir, const std::vector<std::string>& exts) {
   std::vector<fs::path> out;
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) fail(dir, "missing folder");
   for (const auto& entry : fs::directory_iterator(dir, ec)) {
-    if (!entry.is_regular_file()) continue;
+    if (!entry.is_regular_file() || is_temporary_name(entry.path().string())) continue;
     const std::string ext = lower(entry.path().extension().string());
     if (std::find(exts.begin(), exts.end(), ext) != exts.end()) out.push_back(entry.path());
   }
@@ -59,7 +62,8 @@ void read_intrinsics(const fs::path& file, Capture& cap) {
   try {
     in >> j;
   } catch (const nlohmann::json::exception& e) {
-    fail(file, std::string("not valid JSON (") + e.what() + ")");
+    const std::string what = e.what();  // "[json.exception.parse_error.101] parse error at line 1, ..."
+    fail(file, "not valid JSON (" + what.substr(what.find("] ") == std::string::npos ? 0 : what.find("] ") + 2) + ")");
   }
   if (!j.is_object()) fail(file, "not a JSON object");
   auto positive_int = [&](const char* key) {
@@ -113,17 +117,33 @@ Image<uint16_t> read_depth(const fs::path& file, const PinholeCamera& cam) {
   }
   check_size(file, img.nc(), img.nr(), cam);
   Image<uint16_t> out(cam.width, cam.height);
-  bool any = false;
+  bool any = false, unsaturated = false;
   for (int y = 0; y < cam.height; ++y)
     for (int x = 0; x < cam.width; ++x) {
       out(x, y) = img[y][x];
       any |= img[y][x] != 0;
+      unsaturated |= img[y][x] != 0 && img[y][x] != 65535;
     }
   if (!any) fail(file, "depth is zero everywhere (no data)");
+  if (!unsaturated) fail(file, "depth is saturated everywhere (65535: no data)");
   return out;
 }
 
+// libjpeg fills a cut-off JPEG with grey and only warns (dlib passes it on as a picture): a
+// complete JPEG ends with the end-of-image marker FF D9, which cannot occur inside the
+// entropy-coded data (an FF there is always followed by 00 or a restart marker).
+void check_jpeg_complete(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  while (!bytes.empty() && bytes.back() == '\0') bytes.pop_back();  // padding some writers add
+  const auto at = [&bytes](size_t i) { return static_cast<unsigned char>(bytes[i]); };
+  if (bytes.size() < 4 || at(0) != 0xff || at(1) != 0xd8) fail(file, "not a JPEG file (no start-of-image marker)");
+  if (at(bytes.size() - 2) != 0xff || at(bytes.size() - 1) != 0xd9) fail(file, "JPEG cut short (no end-of-image marker): copied halfway?");
+}
+
 Image<Rgb> read_color(const fs::path& file, const PinholeCamera& cam) {
+  const std::string ext = lower(file.extension().string());
+  if (ext == ".jpg" || ext == ".jpeg") check_jpeg_complete(file);
   dlib::array2d<dlib::rgb_pixel> img;
   try {
     dlib::load_image(img, file.string());
@@ -140,6 +160,8 @@ Image<Rgb> read_color(const fs::path& file, const PinholeCamera& cam) {
 }  // namespace
 
 int count_frames(const std::string& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) fail(dir, fs::exists(dir, ec) ? "not a capture folder" : "missing capture folder");
   const auto files = list_files(fs::path(dir) / "depth", {".png"});
   if (files.empty()) fail(fs::path(dir) / "depth", "no depth frames (*.png)");
   return static_cast<int>(files.size());
@@ -198,12 +220,7 @@ void write_capture(const std::string& dir, const Capture& capture, int frame) {
   j["height"] = cam.height;
   j["intrinsic_matrix"] = {cam.fx, 0.0, 0.0, 0.0, cam.fy, 0.0, cam.cx, cam.cy, 1.0};
   j["depth_scale"] = capture.depth_scale;
-  {
-    const fs::path file = root / "camera_intrinsic.json";
-    std::ofstream out(file);
-    out << j.dump(2) << "\n";
-    if (!out) fail(file, "cannot write");
-  }
+  write_text_atomically((root / "camera_intrinsic.json").string(), j.dump(2) + "\n");
 
   dlib::array2d<dlib::rgb_pixel> color(cam.height, cam.width);
   dlib::array2d<uint16_t> depth(cam.height, cam.width);
@@ -215,16 +232,20 @@ void write_capture(const std::string& dir, const Capture& capture, int frame) {
     }
   const fs::path color_file = root / "color" / (frame_name(frame) + ".png");
   const fs::path depth_file = root / "depth" / (frame_name(frame) + ".png");
-  try {
-    dlib::save_png(color, color_file.string());
-  } catch (const std::exception& e) {
-    fail(color_file, std::string("cannot write (") + e.what() + ")");
-  }
-  try {
-    dlib::save_png(depth, depth_file.string());
-  } catch (const std::exception& e) {
-    fail(depth_file, std::string("cannot write (") + e.what() + ")");
-  }
+  write_atomically(color_file.string(), [&](const std::string& temporary) { dlib::save_png(color, temporary); });
+  write_atomically(depth_file.string(), [&](const std::string& temporary) { dlib::save_png(depth, temporary); });
+}
+
+void clear_capture(const std::string& dir) {
+  const fs::path root(dir);
+  std::error_code ec;
+  if (!fs::exists(root, ec)) return;
+  if (!fs::is_directory(root, ec)) fail(root, "not a folder (the capture folder to write)");
+  remove_output((root / "camera_intrinsic.json").string());
+  for (const auto& [sub, exts] :
+       {std::pair<const char*, std::vector<std::string>>{"color", {".png", ".jpg", ".jpeg"}}, {"depth", {".png"}}})
+    if (fs::is_directory(root / sub, ec))
+      for (const fs::path& file : list_files(root / sub, exts)) remove_output(file.string());
 }
 
 }  // namespace facereg

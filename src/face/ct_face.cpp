@@ -118,8 +118,13 @@ OrthoView face_view(const Mesh& skin, const Vec3& face_direction, const Vec3& up
   const Vec3 lo = box.min() - Vec3::Constant(margin_mm), hi = box.max() + Vec3::Constant(margin_mm);
   // The pixel origin plane sits in front of the whole skin, so depth is positive.
   view.origin = lo.x() * view.right + lo.y() * view.down + lo.z() * view.forward;
-  view.width = static_cast<int>(std::ceil((hi.x() - lo.x()) / mm_per_px)) + 1;
-  view.height = static_cast<int>(std::ceil((hi.y() - lo.y()) / mm_per_px)) + 1;
+  // A head is < 300 mm across; a surface far wider (depth noise spread over metres) gets a
+  // coarser picture, never one of gigabytes: no face is found on it and the caller refuses.
+  const double extent_mm = std::max(hi.x() - lo.x(), hi.y() - lo.y());
+  if (!std::isfinite(extent_mm)) return OrthoView{};
+  view.mm_per_px = std::max(mm_per_px, extent_mm / kMaxFaceViewPx);
+  view.width = std::min(kMaxFaceViewPx, static_cast<int>(std::ceil((hi.x() - lo.x()) / view.mm_per_px)) + 1);
+  view.height = std::min(kMaxFaceViewPx, static_cast<int>(std::ceil((hi.y() - lo.y()) / view.mm_per_px)) + 1);
   return view;
 }
 

@@ -2,6 +2,7 @@
 #include <dlib/pixel.h>
 
 #include "facereg/core/error.hpp"
+#include "facereg/core/output_file.hpp"
 #include "facereg/face/ct_face.hpp"
 
 namespace facereg {
@@ -22,11 +23,7 @@ void save_face_picture(const CtFace& face, const std::string& png_path) {
         if (dx * dx + dy * dy <= radius * radius && gray.contains(x, y)) img[y][x] = colour;
       }
   }
-  try {
-    dlib::save_png(img, png_path);
-  } catch (const std::exception& e) {
-    throw InputError(png_path + ": cannot write (" + std::string(e.what()) + ")");
-  }
+  write_atomically(png_path, [&](const std::string& temporary) { dlib::save_png(img, temporary); });
 }
 
 }  // namespace facereg

@@ -8,31 +8,15 @@
 
 #include <array>
 #include <filesystem>
-#include <functional>
-#include <system_error>
 
 #include "facereg/core/error.hpp"
+#include "facereg/core/output_file.hpp"
 #include "itk_transform_io.hpp"
 
 namespace facereg {
 namespace {
 
 namespace fs = std::filesystem;
-
-// "name.ext" -> "name.partial.ext": the writers (ITK, VTK) pick their format by the extension.
-fs::path partial_name(const fs::path& path) { return path.parent_path() / (path.stem().string() + ".partial" + path.extension().string()); }
-
-// Writes through `write` to the partial name, then renames over `path` (atomic on one filesystem).
-void write_atomically(const fs::path& path, const std::function<void(const std::string&)>& write) {
-  const fs::path partial = partial_name(path);
-  write(partial.string());
-  std::error_code ec;
-  fs::rename(partial, path, ec);
-  if (ec) {
-    fs::remove(partial, ec);
-    throw InputError(path.string() + ": cannot write (" + ec.message() + ")");
-  }
-}
 
 std::array<double, 16> row_major(const Rigid& t) {
   std::array<double, 16> m{};
@@ -72,20 +56,16 @@ Mat4 lps_to_ras(const Mat4& transform) {
 
 void write_slicer_files(const Rigid& ct_to_camera, const std::vector<Vec3>& camera_face_points, const std::string& out_dir) {
   const fs::path dir(out_dir);
-  write_atomically(dir / kCameraModelToCtFile, [&](const std::string& p) { detail::write_itk_affine(row_major(ct_to_camera), p); });
-  write_atomically(dir / kCtVolumeToCameraFile,
+  write_atomically((dir / kCameraModelToCtFile).string(),
+                   [&](const std::string& p) { detail::write_itk_affine(row_major(ct_to_camera), p); });
+  write_atomically((dir / kCtVolumeToCameraFile).string(),
                    [&](const std::string& p) { detail::write_itk_affine(row_major(ct_to_camera.inverse()), p); });
-  write_atomically(dir / kCameraFaceModelFile, [&](const std::string& p) { write_point_model(camera_face_points, p); });
+  write_atomically((dir / kCameraFaceModelFile).string(), [&](const std::string& p) { write_point_model(camera_face_points, p); });
 }
 
 void remove_slicer_files(const std::string& out_dir) {
-  const fs::path dir(out_dir);
   for (const char* name : {kCameraModelToCtFile, kCtVolumeToCameraFile, kCameraFaceModelFile})
-    for (const fs::path& p : {dir / name, partial_name(dir / name)}) {
-      std::error_code ec;  // absent is fine (no error); present and kept is not
-      fs::remove(p, ec);
-      if (ec) throw InputError(p.string() + ": cannot remove the earlier run's file (" + ec.message() + ")");
-    }
+    remove_output((fs::path(out_dir) / name).string());
 }
 
 }  // namespace facereg

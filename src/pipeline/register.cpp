@@ -88,14 +88,17 @@ CtModel load_ct_model(const std::string& dir, const CtModelOptions& o) {
   } catch (const std::exception& e) {
     throw InputError(json_path + ": not valid JSON");
   }
+  if (!j.is_object()) throw InputError(json_path + ": not a JSON object");
   Landmarks3D lm;
   const auto& arr = j.value("landmarks_lps_mm", nlohmann::json::array());
   if (!arr.is_array() || arr.size() != kLandmarkCount) throw InputError(json_path + ": landmarks_lps_mm must hold 68 entries");
   for (int i = 0; i < kLandmarkCount; ++i) {
-    if (arr[i].is_array() && arr[i].size() == 3) {
-      lm.points[i] = Vec3(arr[i][0].get<double>(), arr[i][1].get<double>(), arr[i][2].get<double>());
-      lm.valid[i] = true;
-    }
+    if (arr[i].is_null()) continue;  // off the field of view
+    const bool point = arr[i].is_array() && arr[i].size() == 3 &&
+                       std::all_of(arr[i].begin(), arr[i].end(), [](const nlohmann::json& v) { return v.is_number(); });
+    if (!point) throw InputError(json_path + ": landmarks_lps_mm[" + std::to_string(i) + "] must be null or 3 numbers");
+    lm.points[i] = Vec3(arr[i][0].get<double>(), arr[i][1].get<double>(), arr[i][2].get<double>());
+    lm.valid[i] = lm.points[i].allFinite();
   }
   Mesh skin = read_ply((fs::path(dir) / "skin.ply").string());
   if (skin.normals.size() != skin.vertices.size()) throw InputError((fs::path(dir) / "skin.ply").string() + ": no vertex normals");

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "facereg/core/error.hpp"
+#include "facereg/core/output_file.hpp"
 #include "facereg/fine/face_region.hpp"
 #include "facereg/render/rasterize.hpp"
 #include "facereg/report/pictures.hpp"
@@ -235,17 +236,7 @@ std::string report_html(const nlohmann::json& j, const ReportScene& scene) {
 }
 
 void write_report(const std::string& path, const nlohmann::json& registration, const ReportScene& scene) {
-  namespace fs = std::filesystem;
-  const std::string html = report_html(registration, scene);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << html;
-    if (!out) throw InputError(path + ": cannot write");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);  // a reader sees the old page or the new one, never half of one
-  if (ec) throw InputError(path + ": cannot write (" + ec.message() + ")");
+  write_text_atomically(path, report_html(registration, scene));  // a reader sees the old page or the new one, never half of one
 }
 
 }  // namespace facereg

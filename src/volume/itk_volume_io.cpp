@@ -5,6 +5,7 @@
 #include <mutex>
 #include <sstream>
 
+#include "dicom_slices.hpp"
 #include "facereg/core/error.hpp"
 #include "gdcmTrace.h"
 #include "itkGDCMImageIO.h"
@@ -20,7 +21,7 @@ namespace {
 using ItkVolume = itk::Image<float, 3>;
 
 // ITK descriptions span several lines ("file.cxx:123:\nITK ERROR: ..."); InputError is one line.
-std::string one_line(const std::string& text, size_t max_chars = 240) {
+std::string one_line(const std::string& text) {
   std::string out;
   bool space = false;
   for (char c : text) {
@@ -32,7 +33,24 @@ std::string one_line(const std::string& text, size_t max_chars = 240) {
     space = false;
     out += c;
   }
-  if (out.size() > max_chars) out = out.substr(0, max_chars) + "...";
+  return out;
+}
+
+// The reason in an ITK description, on one line: without the "itk::ERROR: Class(0x...): "
+// prefix and, for NRRD (teem's chain "[nrrd] f: trouble [nrrd] g: <reason>"), only the last
+// link, which says what is wrong. Long text is cut at the front: the reason comes last.
+std::string itk_reason(const std::string& description) {
+  std::string out = one_line(description);
+  const size_t object = out.find("): ");
+  if (out.rfind("itk::ERROR: ", 0) == 0 && object != std::string::npos) out = out.substr(object + 3);
+  const size_t teem = out.rfind("[nrrd] ");
+  if (teem != std::string::npos) {
+    out = out.substr(teem + 7);
+    const size_t colon = out.find(": ");
+    if (out.rfind('_', 0) == 0 && colon != std::string::npos) out = out.substr(colon + 2);  // teem's function name
+  }
+  constexpr size_t kMaxChars = 300;
+  if (out.size() > kMaxChars) out = "..." + out.substr(out.size() - kMaxChars);
   return out;
 }
 
@@ -153,6 +171,7 @@ void itk_silence_warnings() {
     itk::Object::GlobalWarningDisplayOff();
     gdcm::Trace::WarningOff();
     gdcm::Trace::DebugOff();
+    gdcm::Trace::ErrorOff();  // e.g. "position is not unique": the series check says it in one line
   });
 }
 
@@ -176,10 +195,14 @@ RawVolume itk_read_dicom_folder(const std::string& dir, const std::string& serie
       series.push_back(std::move(s));
     }
     if (series.empty()) throw InputError(dir + ": no DICOM series in this folder (no readable DICOM image files)");
+    std::vector<std::string> all_files;
+    for (const auto& s : series) all_files.insert(all_files.end(), s.files.begin(), s.files.end());
+    check_no_broken_slices(dir, all_files);
     RawVolume v;
     const SeriesEntry& chosen = choose_series(series, series_uid, dir, v.note);
     if (chosen.files.size() < 2)
       throw InputError(dir + ": DICOM series " + chosen.uid + " has a single slice: a 2D image, not a CT volume");
+    check_dicom_slices(dir, chosen.files);
     auto reader = itk::ImageSeriesReader<ItkVolume>::New();
     // GDCMImageIO applies each file's RescaleSlope/Intercept, so a CT's values are HU.
     reader->SetImageIO(itk::GDCMImageIO::New());
@@ -194,7 +217,7 @@ RawVolume itk_read_dicom_folder(const std::string& dir, const std::string& serie
     if (v.size[2] < 2) throw InputError(dir + ": DICOM series " + chosen.uid + " has a single slice: a 2D image, not a CT volume");
     return v;
   } catch (const itk::ExceptionObject& e) {
-    throw InputError(dir + ": cannot read the DICOM series (" + one_line(e.GetDescription()) + ")");
+    throw InputError(dir + ": cannot read the DICOM series (" + itk_reason(e.GetDescription()) + ")");
   }
 }
 
@@ -211,13 +234,14 @@ RawVolume itk_read_volume_file(const std::string& path) {
       throw InputError(path + ": a 2D image (" + std::to_string(extent(0)) + "x" + std::to_string(extent(1)) + "), not a CT volume");
     for (unsigned a = 3; a < dims; ++a)
       if (extent(a) > 1) throw InputError(path + ": a " + std::to_string(dims) + "D image, not a 3D CT volume");
+    check_voxel_count(path, static_cast<double>(extent(0)), static_cast<double>(extent(1)), static_cast<double>(extent(2)));
     auto reader = itk::ImageFileReader<ItkVolume>::New();
     reader->SetImageIO(io);
     reader->SetFileName(path);
     reader->Update();
     return from_itk(reader->GetOutput());
   } catch (const itk::ExceptionObject& e) {
-    throw InputError(path + ": cannot read as a volume (" + one_line(e.GetDescription()) + ")");
+    throw InputError(path + ": cannot read as a volume (" + itk_reason(e.GetDescription()) + ")");
   }
 }
 

@@ -27,7 +27,12 @@ int count_frames(const std::string& dir);
 // Reads frame `frame` (0-based index into the sorted depth/ and color/ files). Throws InputError
 // naming the file and the problem (missing, corrupt, size not matching the intrinsics, all-zero depth).
 Capture read_capture(const std::string& dir, int frame = 0);
-// Writes `capture` as frame `frame` (color as PNG). Creates folders as needed.
+// Writes `capture` as frame `frame` (color as PNG), each file written whole or not at all
+// (output_file.hpp). Creates folders as needed.
 void write_capture(const std::string& dir, const Capture& capture, int frame = 0);
+// Removes what read_capture would take for frames of a capture folder (camera_intrinsic.json,
+// color/*.{png,jpg,jpeg}, depth/*.png): a capture written into a used folder holds only its own
+// frames. Absent folder is fine; InputError naming a file that cannot be removed.
+void clear_capture(const std::string& dir);
 
 }  // namespace facereg

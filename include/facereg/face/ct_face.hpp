@@ -38,9 +38,14 @@ struct CtFace {
   CtFaceTiming timing;
 };
 
+// The largest face_view picture side: 1200 mm at 0.5 mm/px (a head is < 300 mm across; a CT
+// with shoulders stays well inside). A wider surface is pictured coarser, not bigger.
+inline constexpr int kMaxFaceViewPx = 2400;
+
 // The view looking at `skin` against `face_direction` with picture up = `up` (made orthogonal):
 // picture right = up x face_direction, so a face seen from the front is neither upside down nor
 // mirrored (the patient's right appears on the picture's left, as for a viewer facing them).
+// `mm_per_px` is raised where the picture would exceed kMaxFaceViewPx (view.mm_per_px says).
 OrthoView face_view(const Mesh& skin, const Vec3& face_direction, const Vec3& up, double mm_per_px, double margin_mm);
 
 // Pixel = 255 * cos(angle between the surface normal and the ray back to the viewer), 0 where

@@ -1,0 +1,189 @@
+// GDCM only (no Eigen-based facereg header): see dicom_slices.hpp.
+#include "dicom_slices.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <set>
+#include <sstream>
+
+#include "facereg/core/error.hpp"
+#include "gdcmAttribute.h"
+#include "gdcmReader.h"
+
+namespace facereg::detail {
+namespace {
+
+namespace fs = std::filesystem;
+using Vec = std::array<double, 3>;
+
+struct Slice {
+  std::string file;
+  Vec position{}, row{}, column{};
+  unsigned rows = 0, columns = 0;
+};
+
+std::string name_of(const std::string& file) { return fs::path(file).filename().string(); }
+
+std::string mm(double v) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(std::abs(v) < 0.1 ? 3 : 2) << v << " mm";
+  return s.str();
+}
+
+double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec cross(const Vec& a, const Vec& b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
+
+template <uint16_t G, uint16_t E>
+bool has(const gdcm::DataSet& ds) {
+  return ds.FindDataElement(gdcm::Tag(G, E)) && !ds.GetDataElement(gdcm::Tag(G, E)).IsEmpty();
+}
+
+// One slice's geometry; InputError when the file is unreadable or its pixel data cut short.
+// Reads the header only (up to the pixel data), so the check costs no pixel reading.
+Slice read_slice(const std::string& dir, const std::string& file) {
+  gdcm::Reader reader;
+  reader.SetFileName(file.c_str());
+  const gdcm::Tag pixel_tag(0x7fe0, 0x0010);
+  if (!reader.ReadUpToTag(pixel_tag, {pixel_tag}))  // stops where the pixel data begin
+    throw InputError(dir + ": " + name_of(file) + " is not a readable DICOM file (cut short or corrupt)");
+  const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+  if (!has<0x0020, 0x0032>(ds) || !has<0x0020, 0x0037>(ds))
+    throw InputError(dir + ": " + name_of(file) + " has no ImagePositionPatient/ImageOrientationPatient (not a slice of a volume)");
+  Slice s;
+  s.file = file;
+  gdcm::Attribute<0x0020, 0x0032> ipp;
+  ipp.SetFromDataSet(ds);
+  gdcm::Attribute<0x0020, 0x0037> iop;
+  iop.SetFromDataSet(ds);
+  for (int a = 0; a < 3; ++a) {
+    s.position[a] = ipp.GetValue(a);
+    s.row[a] = iop.GetValue(a);
+    s.column[a] = iop.GetValue(3 + a);
+  }
+  gdcm::Attribute<0x0028, 0x0010> rows;
+  rows.SetFromDataSet(ds);
+  gdcm::Attribute<0x0028, 0x0011> columns;
+  columns.SetFromDataSet(ds);
+  s.rows = rows.GetValue();
+  s.columns = columns.GetValue();
+  // Uncompressed pixel data must hold rows x columns x samples x bytes after the header; GDCM
+  // reads a file cut there without complaint and ITK fills the rest (compressed data is checked
+  // by its decoder when ITK reads it).
+  if (!reader.GetFile().GetHeader().GetDataSetTransferSyntax().IsEncapsulated()) {
+    gdcm::Attribute<0x0028, 0x0100> bits;
+    bits.SetFromDataSet(ds);
+    gdcm::Attribute<0x0028, 0x0002> samples;
+    samples.SetFromDataSet(ds);
+    const double need = static_cast<double>(s.rows) * s.columns * std::max<int>(1, samples.GetValue()) * (bits.GetValue() / 8.0);
+    std::error_code ec;
+    const double have = static_cast<double>(fs::file_size(file, ec)) - static_cast<double>(reader.GetStreamCurrentPosition());
+    if (ec || have < need)
+      throw InputError(dir + ": " + name_of(file) + " is cut short (" + std::to_string(static_cast<long long>(std::max(0.0, have))) +
+                       " bytes of pixel data, " + std::to_string(static_cast<long long>(need)) + " needed)");
+  }
+  return s;
+}
+
+std::string lower_extension(const std::string& file) {
+  std::string ext = fs::path(file).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+bool has_dicom_preamble(const std::string& file) {
+  std::ifstream in(file, std::ios::binary);
+  char magic[4] = {};
+  in.seekg(128);
+  return in.read(magic, 4) && std::equal(magic, magic + 4, "DICM");
+}
+
+}  // namespace
+
+void check_voxel_count(const std::string& path, double nx, double ny, double nz) {
+  if (nx * ny * nz <= kMaxVolumeVoxels) return;
+  std::ostringstream s;
+  s << path << ": the header declares " << std::setprecision(12) << nx << " x " << ny << " x " << nz
+    << " voxels, more than any head volume (limit 1024^3 voxels, 4 GB as float)";
+  throw InputError(s.str());
+}
+
+void check_dicom_slices(const std::string& dir, const std::vector<std::string>& files) {
+  if (files.size() < 2) return;  // the caller says "a single slice"
+  std::vector<Slice> slices;
+  slices.reserve(files.size());
+  for (const std::string& f : files) slices.push_back(read_slice(dir, f));
+  const Slice& first = slices.front();
+  check_voxel_count(dir, first.columns, first.rows, static_cast<double>(slices.size()));
+  for (const Slice& s : slices) {
+    const double turn = std::max(std::abs(1 - dot(s.row, first.row)), std::abs(1 - dot(s.column, first.column)));
+    if (turn > 1e-4 || s.rows != first.rows || s.columns != first.columns)
+      throw InputError(dir + ": " + name_of(s.file) + " differs from " + name_of(first.file) +
+                       " in orientation or size: not one stack of slices (pass --series, or separate the series)");
+  }
+  const Vec normal = cross(first.row, first.column);
+  std::vector<double> along(slices.size());
+  for (size_t i = 0; i < slices.size(); ++i) along[i] = dot(slices[i].position, normal);
+  const double span = along.back() - along.front();
+  const double spacing = span / static_cast<double>(slices.size() - 1);
+  for (size_t i = 0; i + 1 < slices.size(); ++i)
+    if (std::abs(along[i + 1] - along[i]) < 1e-3)
+      throw InputError(dir + ": " + name_of(slices[i].file) + " and " + name_of(slices[i + 1].file) + " lie at the same position (" +
+                       mm(along[i]) + " along the slice normal): a duplicated slice, or two series mixed under one UID");
+  // Slice k must lie where ITK will put it: first + k * spacing.
+  const double tolerance = std::max(0.01, 0.1 * std::abs(spacing));
+  size_t worst = 0;
+  double worst_off = 0;
+  for (size_t i = 0; i < slices.size(); ++i) {
+    const double off = std::abs(along[i] - (along.front() + static_cast<double>(i) * spacing));
+    if (off > worst_off) worst_off = off, worst = i;
+  }
+  if (worst_off > tolerance) {
+    // Name the gap that breaks the spacing most: the step furthest from the median step.
+    std::vector<double> steps(slices.size() - 1);
+    for (size_t i = 0; i + 1 < slices.size(); ++i) steps[i] = along[i + 1] - along[i];
+    std::vector<double> sorted = steps;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+    const double typical = sorted[sorted.size() / 2];
+    size_t odd = 0;
+    for (size_t i = 0; i < steps.size(); ++i)
+      if (std::abs(steps[i] - typical) > std::abs(steps[odd] - typical)) odd = i;
+    throw InputError(dir + ": slices not evenly spaced: " + mm(std::abs(steps[odd])) + " from " + name_of(slices[odd].file) + " to " +
+                     name_of(slices[odd + 1].file) + " where the others are " + mm(std::abs(typical)) + " apart (" +
+                     (std::abs(steps[odd]) > std::abs(typical) ? "a slice missing?" : "two stacks mixed?") + "); read as evenly spaced, " +
+                     name_of(slices[worst].file) + " would be " + mm(worst_off) + " off its place (tolerance " + mm(tolerance) + ")");
+  }
+  // The stack must run along the normal: an in-plane shift per slice is a gantry tilt ITK ignores.
+  Vec shift{};
+  for (int a = 0; a < 3; ++a) shift[a] = slices.back().position[a] - first.position[a] - span * normal[a];
+  const double shift_mm = std::sqrt(dot(shift, shift));
+  if (shift_mm > tolerance * 2)
+    throw InputError(dir + ": the slices shift " + mm(shift_mm) + " in-plane from " + name_of(first.file) + " to " +
+                     name_of(slices.back().file) + " (gantry tilt or sheared stack): not supported, resample it first");
+}
+
+void check_no_broken_slices(const std::string& dir, const std::vector<std::string>& series_files) {
+  std::set<std::string> in_series;  // by name: GDCM and the folder listing may spell the folder differently
+  for (const std::string& f : series_files) in_series.insert(name_of(f));
+  std::error_code ec;
+  std::vector<fs::path> candidates;
+  for (const auto& entry : fs::directory_iterator(dir, ec))
+    if (entry.is_regular_file(ec) && !in_series.count(entry.path().filename().string())) candidates.push_back(entry.path());
+  std::sort(candidates.begin(), candidates.end());
+  for (const fs::path& p : candidates) {
+    const std::string file = p.string(), ext = lower_extension(file);
+    const bool dicom_name = ext == ".dcm" || ext == ".ima" || ext == ".dicom";
+    if (fs::file_size(p, ec) == 0 && (dicom_name || ext.empty()))
+      throw InputError(dir + ": " + name_of(file) + " is empty (0 bytes): a slice copied halfway?");
+    if (!dicom_name && !has_dicom_preamble(file)) continue;  // a note or a picture beside the series
+    gdcm::Reader reader;
+    reader.SetFileName(file.c_str());
+    if (!reader.Read()) throw InputError(dir + ": " + name_of(file) + " is not a readable DICOM file (cut short or corrupt)");
+  }
+}
+
+}  // namespace facereg::detail

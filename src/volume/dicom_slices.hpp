@@ -1,0 +1,33 @@
+// Internal: the geometry of a DICOM series' slices, checked file by file before ITK stacks
+// them. ITK's series reader places slice k at first + k * (last - first) / (n - 1): a series
+// with a slice missing, duplicated or cut short would be read as evenly spaced, the anatomy
+// silently stretched (a 108-slice head with one slice gone: 1 % longer, landmarks 2 mm off).
+// std-only interface; the GDCM code lives in dicom_slices.cpp.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace facereg::detail {
+
+// Voxels a volume may have: a 0.5 mm head CT of 512 x 512 x 800 is 210 M; a header declaring
+// more than this (4 GB of float) is refused before anything is allocated.
+inline constexpr double kMaxVolumeVoxels = 1024.0 * 1024.0 * 1024.0;  // the message says "1024^3"
+
+// InputError naming `path` and the declared size when nx * ny * nz exceeds kMaxVolumeVoxels.
+void check_voxel_count(const std::string& path, double nx, double ny, double nz);
+
+// `files` of one series, in the order ITK stacks them (GDCMSeriesFileNames: along the slice
+// normal). Throws InputError naming `dir` and the file(s) when a file cannot be read, its
+// pixel data is shorter than its rows x columns say, two slices share a position, the
+// orientation changes between slices, the slices are shifted in-plane (gantry tilt), or a
+// slice lies off the evenly spaced grid by more than a tenth of the spacing (a gap: a slice
+// missing), or the size exceeds kMaxVolumeVoxels.
+void check_dicom_slices(const std::string& dir, const std::vector<std::string>& files);
+
+// Files of `dir` that belong to no series of `series_files` and look like broken slices (zero
+// bytes, or a DICOM preamble / .dcm name that GDCM cannot read): InputError naming the first.
+void check_no_broken_slices(const std::string& dir, const std::vector<std::string>& series_files);
+
+}  // namespace facereg::detail
