@@ -7,6 +7,7 @@
 #include <random>
 
 #include "facereg/core/error.hpp"
+#include "facereg/core/output_file.hpp"
 #include "facereg/navigation/igtl_sender.hpp"
 #include "facereg/navigation/slicer_files.hpp"
 #include "itk_transform_reader.hpp"
@@ -64,7 +65,7 @@ TEST(SlicerFiles, ItkReaderMapsCtPointsAsCtToCameraAndTheInverseFileMapsThemBack
   const std::string model = test::slurp(dir + "/" + kCameraFaceModelFile);
   EXPECT_NE(model.substr(0, 200).find("SPACE=LPS"), std::string::npos) << model.substr(0, 200);
   EXPECT_NE(model.find("POINTS 3 float"), std::string::npos);
-  for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().string().find(".partial"), std::string::npos) << e.path();
+  for (const auto& e : fs::directory_iterator(dir)) EXPECT_FALSE(is_temporary_name(e.path().string())) << e.path();
 
   remove_slicer_files(dir);
   EXPECT_TRUE(fs::is_empty(dir));

@@ -154,14 +154,18 @@ TEST(OutputFiles, KilledOrConcurrentRegisterRunsLeaveWholeResults) {
   int killed_writing = 0;
   for (int k = 0; k < 4; ++k) {
     const pid_t pid = spawn_cli(args);
+    bool ended = false;
     if (k < 2) {
       std::this_thread::sleep_for(std::chrono::duration<double>(when(rng)));
-    } else {  // the moment a temporary shows up
-      for (int i = 0; i < 20000 && temporaries_under(out).empty(); ++i) std::this_thread::sleep_for(std::chrono::microseconds(200));
-      killed_writing += !temporaries_under(out).empty();
+    } else {  // the moment a temporary shows up (however slow the machine), unless the run ends first
+      while (temporaries_under(out).empty() && !(ended = waitpid(pid, nullptr, WNOHANG) == pid))
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      killed_writing += !ended;
     }
-    kill(pid, SIGKILL);
-    wait_exit(pid);
+    if (!ended) {
+      kill(pid, SIGKILL);
+      waitpid(pid, nullptr, 0);
+    }
     expect_no_half_result(out, "killed run " + std::to_string(k));
   }
   EXPECT_GE(killed_writing, 1) << "no kill landed in the write phase";
