@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "facereg/core/error.hpp"
+#include "facereg/core/output_file.hpp"
 #include "facereg/evaluate/evaluate.hpp"
 #include "facereg/skin/skin.hpp"
 #include "facereg/volume/read_volume.hpp"
@@ -23,13 +24,14 @@ struct EvaluateArgs {
 nlohmann::json read_json(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot read");
+  nlohmann::json j;
   try {
-    nlohmann::json j;
     in >> j;
-    return j;
   } catch (const std::exception&) {
     throw InputError(path + ": not valid JSON");
   }
+  if (!j.is_object()) throw InputError(path + ": not a JSON object");
+  return j;
 }
 
 struct Targets {
@@ -40,7 +42,7 @@ struct Targets {
 Targets read_targets(const std::string& ct_path) {
   const Volume ct = read_volume(ct_path);
   Targets t;
-  t.options.iso_hu = static_cast<float>(auto_skin_iso_hu(ct));
+  t.options.iso_hu = static_cast<float>(naming(ct_path, [&] { return auto_skin_iso_hu(ct); }));
   t.points = tre_targets(ct, t.options);
   if (t.points.empty()) throw InputError(ct_path + ": no voxel lies 25 mm inside the head");
   return t;
@@ -54,18 +56,17 @@ nlohmann::json targets_json(const Targets& t) {
           {"definition", "voxel centres of the head mask (HU > skin iso, cavities filled) eroded by 25 mm"}};
 }
 
-void write_json(const std::string& path, const nlohmann::json& j) {
-  std::ofstream f(path);
-  f << j.dump(2) << "\n";
-  if (!f) throw InputError(path + ": cannot write");
-}
+void write_json(const std::string& path, const nlohmann::json& j) { write_text_atomically(path, j.dump(2) + "\n"); }
 
 int run_evaluate(const EvaluateArgs& a) {
   const nlohmann::json reg = read_json(a.registration);
   const nlohmann::json truth = read_json(a.truth);
   const Rigid t_true = read_rigid(truth, a.truth);
-  if (reg.value("status", "") != "ok")
-    throw Refusal("the registration failed (" + reg.value("reason", std::string("no reason given")) + "): nothing to evaluate");
+  if (!reg.contains("status") || !reg["status"].is_string()) throw InputError(a.registration + ": no \"status\" (not a registration.json)");
+  if (reg["status"] != "ok") {
+    const std::string reason = reg.contains("reason") && reg["reason"].is_string() ? reg["reason"].get<std::string>() : "no reason given";
+    throw Refusal(a.registration + ": the registration failed (" + reason + "): nothing to evaluate");
+  }
   const Rigid t_est = read_rigid(reg, a.registration);
 
   const Targets targets = read_targets(a.ct);
