@@ -16,7 +16,8 @@ option(FACEREG_BUILD_BENCH "Build the benchmarks" ON)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(ITK 5.2 REQUIRED COMPONENTS
   ITKCommon ITKIOImageBase ITKIOGDCM ITKGDCM ITKIONRRD ITKIONIFTI ITKIOMeta ITKImageIntensity
-  ITKTransform ITKIOTransformBase ITKIOTransformInsightLegacy)
+  ITKTransform ITKIOTransformBase ITKIOTransformInsightLegacy
+  ITKDistanceMap ITKLabelMap ITKBinaryMathematicalMorphology ITKImageFilterBase ITKImageGrid ITKConnectedComponents)
 include(${ITK_USE_FILE})
 find_package(VTK 9.1 REQUIRED COMPONENTS
   CommonCore CommonDataModel CommonExecutionModel FiltersCore FiltersGeneral
@@ -101,6 +102,10 @@ endif()
 add_executable(inv3_to_ct tools/inv3_to_ct.cpp)
 target_compile_options(inv3_to_ct PRIVATE ${FACEREG_WARNINGS})
 target_link_libraries(inv3_to_ct PRIVATE ${ITK_LIBRARIES} CLI11::CLI11)
+# The big-CT benchmark's input (docs/benchmarks.md, "Big CTs"): the sample resampled to 512x512x400.
+add_executable(resample_ct tools/resample_ct.cpp tests/volume_writer_itk.cpp)
+target_compile_options(resample_ct PRIVATE ${FACEREG_WARNINGS})
+target_link_libraries(resample_ct PRIVATE ${ITK_LIBRARIES} CLI11::CLI11)
 
 if(FACEREG_BUILD_TESTS)
   enable_testing()

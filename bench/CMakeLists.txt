@@ -3,7 +3,8 @@ file(GLOB FACEREG_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.
 if(FACEREG_BENCH_SOURCES)
   add_executable(facereg_benchmarks ${FACEREG_BENCH_SOURCES})
   target_compile_options(facereg_benchmarks PRIVATE ${FACEREG_WARNINGS})
-  target_link_libraries(facereg_benchmarks PRIVATE facereg benchmark::benchmark benchmark::benchmark_main)
+  # ITK's mask filters and VTK's PLY IO, timed beside ours (bench_mask_ops.cpp, bench_mesh_io.cpp).
+  target_link_libraries(facereg_benchmarks PRIVATE facereg benchmark::benchmark benchmark::benchmark_main ${ITK_LIBRARIES} ${VTK_LIBRARIES})
   if(FACEREG_HAVE_BASELINES)
     target_link_libraries(facereg_benchmarks PRIVATE facereg_baselines)
   endif()

@@ -20,6 +20,7 @@ PACKAGES=(
   python3-rosbag                             # independent reading of the bag in tests
   libopenigtlink-dev openigtlink-examples  # OpenIGTLink 1.11; the examples' receiver is a test peer
   chromium                             # headless: the report test opens report.html
+  time                                 # /usr/bin/time -v: peak memory in docs/benchmarks.md
 )
 
 missing=()

@@ -41,6 +41,9 @@ int run_ct_face(const CtFaceArgs& args) {
   VolumeReadInfo info;
   VolumeReadOptions read_options;
   read_options.series_uid = args.series;
+  // The skin and the face need about 1 mm: a 0.5 mm CT is averaged 2x2x2 while it is read
+  // (docs/benchmarks.md, "Big CTs"); the sample's 0.96 x 0.96 x 1.5 mm grid stays as it is.
+  read_options.bin_to_mm = 1.0;
   const Volume volume = read_volume(args.ct, read_options, &info);
   const double read_s = since(t);
   if (!info.note.empty()) progress(cmd, info.note);

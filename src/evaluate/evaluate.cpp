@@ -4,143 +4,20 @@
 #include <cmath>
 #include <random>
 
+#include "../skin/head_mask.hpp"
+
 namespace facereg {
 
-namespace {
-
-using Grid = std::array<int, 3>;
-
-// Labels 6-connected voxels with mask == value reachable from `seeds` (breadth-first).
-std::vector<uint8_t> flood(const std::vector<uint8_t>& mask, const Grid& n, uint8_t value, const std::vector<size_t>& seeds) {
-  std::vector<uint8_t> reached(mask.size(), 0);
-  std::vector<size_t> queue;
-  for (size_t s : seeds)
-    if (mask[s] == value && !reached[s]) {
-      reached[s] = 1;
-      queue.push_back(s);
-    }
-  const long sx = 1, sy = n[0], sz = static_cast<long>(n[0]) * n[1];
-  for (size_t head = 0; head < queue.size(); ++head) {
-    const size_t idx = queue[head];
-    const int i = static_cast<int>(idx % n[0]);
-    const int j = static_cast<int>((idx / n[0]) % n[1]);
-    const int k = static_cast<int>(idx / sz);
-    const int c[3] = {i, j, k};
-    const long st[3] = {sx, sy, sz};
-    for (int a = 0; a < 3; ++a)
-      for (int dir = -1; dir <= 1; dir += 2) {
-        const int m = c[a] + dir;
-        if (m < 0 || m >= n[a]) continue;
-        const size_t nb = idx + dir * st[a];
-        if (mask[nb] == value && !reached[nb]) {
-          reached[nb] = 1;
-          queue.push_back(nb);
-        }
-      }
-  }
-  return reached;
+std::vector<float> squared_distance_to_zero(const std::vector<uint8_t>& mask, const std::array<int, 3>& size, const Vec3& spacing) {
+  detail::Mask zero(mask.size());
+  for (size_t i = 0; i < mask.size(); ++i) zero[i] = mask[i] == 0;
+  return detail::squared_distance_to(zero, size, {spacing.x(), spacing.y(), spacing.z()});
 }
-
-// 6-connected components of mask == 1, labels 1.. (0 = background), one breadth-first pass.
-std::vector<int> label_components(const std::vector<uint8_t>& mask, const Grid& n) {
-  std::vector<int> label(mask.size(), 0);
-  std::vector<size_t> queue;
-  const long sz = static_cast<long>(n[0]) * n[1];
-  const long st[3] = {1, n[0], sz};
-  int next = 0;
-  for (size_t seed = 0; seed < mask.size(); ++seed) {
-    if (!mask[seed] || label[seed]) continue;
-    label[seed] = ++next;
-    queue.assign(1, seed);
-    for (size_t h = 0; h < queue.size(); ++h) {
-      const size_t idx = queue[h];
-      const int c[3] = {static_cast<int>(idx % n[0]), static_cast<int>((idx / n[0]) % n[1]), static_cast<int>(idx / sz)};
-      for (int a = 0; a < 3; ++a)
-        for (int dir = -1; dir <= 1; dir += 2) {
-          const int m = c[a] + dir;
-          if (m < 0 || m >= n[a]) continue;
-          const size_t nb = idx + dir * st[a];
-          if (mask[nb] && !label[nb]) {
-            label[nb] = next;
-            queue.push_back(nb);
-          }
-        }
-    }
-  }
-  return label;
-}
-
-// The in-slice 2D analogue: fills holes of `mask` in every slice normal to `axis`.
-void fill_slices(std::vector<uint8_t>& mask, const Grid& n, int axis) {
-  const int a = (axis + 1) % 3, b = (axis + 2) % 3;
-  const long st[3] = {1, n[0], static_cast<long>(n[0]) * n[1]};
-  std::vector<uint8_t> seen(static_cast<size_t>(n[a]) * n[b]);
-  std::vector<int> queue;
-  for (int s = 0; s < n[axis]; ++s) {
-    std::fill(seen.begin(), seen.end(), 0);
-    queue.clear();
-    auto at = [&](int x, int y) { return s * st[axis] + x * st[a] + y * st[b]; };
-    auto push = [&](int x, int y) {
-      const int p = x + y * n[a];
-      if (!seen[p] && !mask[at(x, y)]) {
-        seen[p] = 1;
-        queue.push_back(p);
-      }
-    };
-    for (int x = 0; x < n[a]; ++x) {
-      push(x, 0);
-      push(x, n[b] - 1);
-    }
-    for (int y = 0; y < n[b]; ++y) {
-      push(0, y);
-      push(n[a] - 1, y);
-    }
-    for (size_t h = 0; h < queue.size(); ++h) {
-      const int x = queue[h] % n[a], y = queue[h] / n[a];
-      if (x > 0) push(x - 1, y);
-      if (x + 1 < n[a]) push(x + 1, y);
-      if (y > 0) push(x, y - 1);
-      if (y + 1 < n[b]) push(x, y + 1);
-    }
-    for (int y = 0; y < n[b]; ++y)
-      for (int x = 0; x < n[a]; ++x)
-        if (!seen[x + y * n[a]]) mask[at(x, y)] = 1;
-  }
-}
-
-}  // namespace
 
 std::vector<uint8_t> head_mask(const Volume& ct, float iso_hu) {
-  const Grid& n = ct.size;
   std::vector<uint8_t> m(ct.voxel_count());
   for (size_t i = 0; i < m.size(); ++i) m[i] = ct.values[i] > iso_hu;
-
-  // Largest 6-connected component (drops the headrest, the table and noise).
-  const auto label = label_components(m, n);
-  std::vector<size_t> sizes;
-  for (int l : label)
-    if (l > 0) {
-      if (static_cast<size_t>(l) >= sizes.size()) sizes.resize(l + 1, 0);
-      ++sizes[l];
-    }
-  const int best = sizes.empty() ? 0 : static_cast<int>(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
-  for (size_t i = 0; i < m.size(); ++i) m[i] = best > 0 && label[i] == best;
-
-  // Cavities: air not reachable from the border.
-  std::vector<size_t> border;
-  for (int k = 0; k < n[2]; ++k)
-    for (int j = 0; j < n[1]; ++j)
-      for (int i = 0; i < n[0]; ++i)
-        if (i == 0 || j == 0 || k == 0 || i == n[0] - 1 || j == n[1] - 1 || k == n[2] - 1) border.push_back(ct.index(i, j, k));
-  const auto outside = flood(m, n, 0, border);
-  for (size_t i = 0; i < m.size(); ++i)
-    if (!outside[i]) m[i] = 1;
-
-  // Airways open to the outside: fill per axial slice (the grid axis nearest LPS S).
-  int axial = 0;
-  for (int a = 1; a < 3; ++a)
-    if (std::abs(ct.direction(2, a)) > std::abs(ct.direction(2, axial))) axial = a;
-  fill_slices(m, n, axial);
+  detail::keep_largest_filled(m, ct);  // drops the headrest, the table and noise; fills airways
   return m;
 }
 

@@ -48,6 +48,19 @@ Coarse coarse_grid(const Volume& volume, double radius_mm) {
 
 }  // namespace
 
+void keep_largest_filled(Mask& mask, const Volume& volume) {
+  keep_largest_component(mask, volume.size);
+  // Airways, sinuses and the ear canals' far ends give inner surfaces the camera never sees:
+  // fill closed cavities, then per axial slice (the grid axis nearest LPS S) the holes: the
+  // nasal cavity opens only through the nostrils, which open downwards, so in axial slices it
+  // is enclosed.
+  fill_enclosed(mask, volume.size);
+  int axial = 0;
+  for (int a = 1; a < 3; ++a)
+    if (std::abs(volume.direction(2, a)) > std::abs(volume.direction(2, axial))) axial = a;
+  fill_slice_holes(mask, volume.size, axial);
+}
+
 HeadMask head_mask(const Volume& volume, const SkinOptions& options) {
   HeadMask head;
   head.level = auto_skin_level(volume);
@@ -75,12 +88,13 @@ HeadMask head_mask(const Volume& volume, const SkinOptions& options) {
       for (int i = 0; i < size[0]; ++i, ++idx)
         if (!above[idx]) coarse_off[coarse.cell(i, j, k)] = 0;
   for (auto& c : coarse_off) c = !c;
-  std::vector<float> dist2 = squared_distance_to(coarse_off, coarse.size, coarse.spacing);
+  const Spacing3 coarse_spacing{coarse.spacing.x(), coarse.spacing.y(), coarse.spacing.z()};
+  std::vector<float> dist2 = squared_distance_to(coarse_off, coarse.size, coarse_spacing);
   Mask core(coarse.voxels());
   for (size_t c = 0; c < core.size(); ++c) core[c] = dist2[c] > r * r;
   if (keep_largest_component(core, coarse.size) == 0)  // r too large for this grid: no opening
     for (size_t c = 0; c < core.size(); ++c) core[c] = !coarse_off[c];
-  dist2 = squared_distance_to(core, coarse.size, coarse.spacing);
+  dist2 = squared_distance_to(core, coarse.size, coarse_spacing);
   // A voxel may sit anywhere in its cell: grow by the cell diagonal more.
   const double grow = r + coarse.spacing.norm();
   Mask near(coarse.voxels());
@@ -95,23 +109,15 @@ HeadMask head_mask(const Volume& volume, const SkinOptions& options) {
   // 25 mm beyond the core); a thin piece reaching farther is an object (the sample's headrest
   // arc spans 23-57 mm from the skull as one piece) and goes whole, bridge included.
   constexpr double kThinReachMm = 35.0;
-  Mask thin(n);
-  for (size_t v = 0; v < n; ++v) thin[v] = above[v] && !solid[v];
-  drop_components_reaching(
-      thin, size, [&](size_t v) { return dist2[coarse.cell_of(v, size)]; }, static_cast<float>(kThinReachMm * kThinReachMm));
+  const float reach2 = static_cast<float>(kThinReachMm * kThinReachMm);
+  Mask thin(n), far(n);
+  for (size_t v = 0; v < n; ++v) {
+    thin[v] = above[v] && !solid[v];
+    far[v] = thin[v] && dist2[coarse.cell_of(v, size)] > reach2;
+  }
+  drop_components_reaching(thin, size, far);
   for (size_t v = 0; v < n; ++v) solid[v] |= thin[v];
-  keep_largest_component(solid, size);
-
-  // Airways, sinuses and the ear canals' far ends give inner surfaces the camera never sees:
-  // fill closed cavities, then per axial slice the holes (the nasal cavity opens only through
-  // the nostrils, which open downwards, so in axial slices it is enclosed).
-  const Mask cavities = enclosed_background(solid, size);
-  for (size_t i = 0; i < n; ++i) solid[i] |= cavities[i];
-  int axial = 0;
-  for (int a = 1; a < 3; ++a)
-    if (std::abs(volume.direction(2, a)) > std::abs(volume.direction(2, axial))) axial = a;
-  const Mask holes = slice_holes(solid, size, axial);
-  for (size_t i = 0; i < n; ++i) solid[i] |= holes[i];
+  keep_largest_filled(solid, volume);
 
   head.voxels = static_cast<size_t>(std::count(solid.begin(), solid.end(), 1));
   const double voxel_ml = volume.spacing.prod() / 1000.0;

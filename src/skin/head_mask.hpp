@@ -17,6 +17,10 @@ struct HeadMask {
 // "-497.5 HU" or "level 34.5 (volume units)": the level in messages.
 std::string level_text(const HeadMask& head);
 
+// Keeps the largest 6-connected component of `mask` (a grid of `volume`) and fills its closed
+// cavities and its holes in axial slices (airways and sinuses open through the nose or mouth).
+void keep_largest_filled(Mask& mask, const Volume& volume);
+
 // Throws InputError when no component reaches options.min_head_volume_ml.
 HeadMask head_mask(const Volume& volume, const SkinOptions& options);
 

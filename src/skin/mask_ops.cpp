@@ -1,3 +1,8 @@
+// The one implementation of mask_ops.hpp. ITK has each of these (SignedMaurerDistanceMap,
+// BinaryShapeKeepNObjects, BinaryReconstructionByDilation, BinaryFillhole, SliceBySlice
+// fill-hole); on the sample CT's real masks, same run, ITK's took 1.9-9x the wall time of these
+// (docs/benchmarks.md, "ITK where ITK has it"; bench/bench_mask_ops.cpp keeps the comparison),
+// so these stay, once: the evaluation's head mask and EDT use them too.
 #include "mask_ops.hpp"
 
 #include <algorithm>
@@ -7,7 +12,7 @@
 namespace facereg::detail {
 namespace {
 
-constexpr double kFar = 1e30;
+constexpr double kFar = 1e30;  // no `on` voxel on the line yet
 
 size_t voxel_count(const Size3& s) { return static_cast<size_t>(s[0]) * s[1] * s[2]; }
 
@@ -59,7 +64,7 @@ void parallel_ranges(int count, F&& work) {
 
 }  // namespace
 
-std::vector<float> squared_distance_to(const Mask& mask, const Size3& size, const Vec3& spacing_mm) {
+std::vector<float> squared_distance_to(const Mask& mask, const Size3& size, const Spacing3& spacing_mm) {
   const size_t n = voxel_count(size);
   std::vector<float> grid(n);
   for (size_t i = 0; i < n; ++i) grid[i] = mask[i] ? 0.0f : static_cast<float>(kFar);
@@ -94,6 +99,8 @@ std::vector<float> squared_distance_to(const Mask& mask, const Size3& size, cons
     };
     parallel_ranges(jobs, work);
   }
+  for (float& g : grid)
+    if (g >= 0.5 * kFar) g = std::numeric_limits<float>::infinity();
   return grid;
 }
 
@@ -201,7 +208,7 @@ size_t keep_largest_component(Mask& mask, const Size3& size) {
   return voxels[best];
 }
 
-void drop_components_reaching(Mask& mask, const Size3& size, const std::function<float(size_t)>& score, float limit) {
+void drop_components_reaching(Mask& mask, const Size3& size, const Mask& seeds) {
   const View v = whole(size);
   Runs r = connected_runs(mask, v, true);
   std::vector<uint8_t> reaches(r.begin.size(), 0);
@@ -214,7 +221,7 @@ void drop_components_reaching(Mask& mask, const Size3& size, const std::function
   };
   each_run([&](int i, int u1, int u2) {
     for (int u0 = r.begin[i]; u0 < r.end[i]; ++u0)
-      if (score(v.at(u0, u1, u2)) > limit) reaches[r.root(i)] = 1;
+      if (seeds[v.at(u0, u1, u2)]) reaches[r.root(i)] = 1;
   });
   each_run([&](int i, int u1, int u2) {
     if (reaches[r.root(i)])
@@ -222,13 +229,13 @@ void drop_components_reaching(Mask& mask, const Size3& size, const std::function
   });
 }
 
-Mask enclosed_background(const Mask& mask, const Size3& size) {
+void fill_enclosed(Mask& mask, const Size3& size) {
   Mask enclosed(mask.size(), 0);
   mark_enclosed(mask, whole(size), enclosed);
-  return enclosed;
+  for (size_t i = 0; i < mask.size(); ++i) mask[i] |= enclosed[i];
 }
 
-Mask slice_holes(const Mask& mask, const Size3& size, int axis) {
+void fill_slice_holes(Mask& mask, const Size3& size, int axis) {
   const View all = whole(size);
   const int a1 = axis == 0 ? 1 : 0, a2 = axis == 2 ? 1 : 2;
   Mask holes(mask.size(), 0);
@@ -236,7 +243,7 @@ Mask slice_holes(const Mask& mask, const Size3& size, int axis) {
     const View slice{{size[a1], size[a2], 1}, {all.stride[a1], all.stride[a2], 0}, s * all.stride[axis]};
     mark_enclosed(mask, slice, holes);
   }
-  return holes;
+  for (size_t i = 0; i < mask.size(); ++i) mask[i] |= holes[i];
 }
 
 }  // namespace facereg::detail

@@ -13,11 +13,10 @@
 #include "itkImageFileReader.h"
 #include "itkImageIOFactory.h"
 #include "itkImageSeriesReader.h"
+#include "itk_volume_bins.hpp"
 
 namespace facereg::detail {
 namespace {
-
-using ItkVolume = itk::Image<float, 3>;
 
 // ITK descriptions span several lines ("file.cxx:123:\nITK ERROR: ..."); InputError is one line.
 std::string one_line(const std::string& text, size_t max_chars = 240) {
@@ -156,7 +155,7 @@ void itk_silence_warnings() {
   });
 }
 
-RawVolume itk_read_dicom_folder(const std::string& dir, const std::string& series_uid) {
+RawVolume itk_read_dicom_folder(const std::string& dir, const std::string& series_uid, double bin_to_mm) {
   itk_silence_warnings();
   try {
     auto names = itk::GDCMSeriesFileNames::New();
@@ -184,9 +183,8 @@ RawVolume itk_read_dicom_folder(const std::string& dir, const std::string& serie
     // GDCMImageIO applies each file's RescaleSlope/Intercept, so a CT's values are HU.
     reader->SetImageIO(itk::GDCMImageIO::New());
     reader->SetFileNames(chosen.files);
-    reader->Update();
-    const std::string note = v.note;
-    v = from_itk(reader->GetOutput());
+    std::string note = v.note;
+    v = from_itk(read_binned(reader, bin_to_mm, note));
     v.note = note;
     v.series_uid = chosen.uid;
     v.series_found = static_cast<int>(series.size());
@@ -198,7 +196,7 @@ RawVolume itk_read_dicom_folder(const std::string& dir, const std::string& serie
   }
 }
 
-RawVolume itk_read_volume_file(const std::string& path) {
+RawVolume itk_read_volume_file(const std::string& path, double bin_to_mm) {
   itk_silence_warnings();
   try {
     auto io = itk::ImageIOFactory::CreateImageIO(path.c_str(), itk::IOFileModeEnum::ReadMode);
@@ -211,11 +209,10 @@ RawVolume itk_read_volume_file(const std::string& path) {
       throw InputError(path + ": a 2D image (" + std::to_string(extent(0)) + "x" + std::to_string(extent(1)) + "), not a CT volume");
     for (unsigned a = 3; a < dims; ++a)
       if (extent(a) > 1) throw InputError(path + ": a " + std::to_string(dims) + "D image, not a 3D CT volume");
-    auto reader = itk::ImageFileReader<ItkVolume>::New();
-    reader->SetImageIO(io);
-    reader->SetFileName(path);
-    reader->Update();
-    return from_itk(reader->GetOutput());
+    std::string note;
+    RawVolume v = from_itk(read_file_binned(io, path, bin_to_mm, note));
+    v.note = note;
+    return v;
   } catch (const itk::ExceptionObject& e) {
     throw InputError(path + ": cannot read as a volume (" + one_line(e.GetDescription()) + ")");
   }

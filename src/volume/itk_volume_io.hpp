@@ -20,9 +20,10 @@ struct RawVolume {
   std::string note;        // which series was chosen and why
 };
 
-// Both throw facereg::InputError naming the path, in one line.
-RawVolume itk_read_dicom_folder(const std::string& dir, const std::string& series_uid);
-RawVolume itk_read_volume_file(const std::string& path);
+// Both throw facereg::InputError naming the path, in one line. bin_to_mm > 0: voxels averaged
+// in bins of about that size (VolumeReadOptions::bin_to_mm).
+RawVolume itk_read_dicom_folder(const std::string& dir, const std::string& series_uid, double bin_to_mm = 0);
+RawVolume itk_read_volume_file(const std::string& path, double bin_to_mm = 0);
 
 // GDCM and ITK print warnings to stderr for harmless things (private tags, missing optional
 // attributes); the reader reports problems as InputError instead. Idempotent.

@@ -67,7 +67,8 @@ Volume read_volume(const std::string& path, const VolumeReadOptions& options, Vo
     check_file_kind(path);
     if (!options.series_uid.empty()) throw InputError(path + ": --series applies to DICOM folders only");
   }
-  detail::RawVolume raw = is_dir ? detail::itk_read_dicom_folder(path, options.series_uid) : detail::itk_read_volume_file(path);
+  detail::RawVolume raw = is_dir ? detail::itk_read_dicom_folder(path, options.series_uid, options.bin_to_mm)
+                                 : detail::itk_read_volume_file(path, options.bin_to_mm);
   Volume v;
   for (int a = 0; a < 3; ++a) {
     v.size[a] = raw.size[a];

@@ -12,8 +12,7 @@ namespace facereg {
 
 // Exact squared Euclidean distance (mm^2) from every voxel to the nearest voxel with
 // mask == 0, on a grid of `size` voxels with `spacing` mm (Felzenszwalb & Huttenlocher's
-// separable lower-envelope transform, linear time per axis). Mask voxels with no zero voxel
-// anywhere get +infinity.
+// separable transform, the skin's). Mask voxels with no zero voxel anywhere get +infinity.
 std::vector<float> squared_distance_to_zero(const std::vector<uint8_t>& mask, const std::array<int, 3>& size, const Vec3& spacing);
 
 // The head: voxels above `iso_hu`, the largest 6-connected component, with cavities filled

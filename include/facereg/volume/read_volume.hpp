@@ -10,6 +10,10 @@ struct VolumeReadOptions {
   // DICOM: pick this series; empty = the CT series with most slices, else the T1 MR series with
   // most slices, else any MR, localizers and single slices last.
   std::string series_uid;
+  // > 0: average voxels in bins of round(bin_to_mm / spacing) per axis while reading, so that a
+  // fine CT (512x512x400 at 0.5 mm) arrives at about this resolution without its full grid ever
+  // being held as float (DICOM series are streamed in slabs). 0: the file's own grid.
+  double bin_to_mm = 0;
 };
 
 struct VolumeReadInfo {
