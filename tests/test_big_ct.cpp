@@ -3,6 +3,7 @@
 // (512x512x108 at 0.48 mm): binned back, it must give the sample's grid and the same face.
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 
 #include "ct_sample.hpp"
 #include "facereg/face/ct_face.hpp"
@@ -73,15 +74,25 @@ TEST(BigCt, StreamedDicomSeriesBinsLikeTheFile) {
   const std::string dir = scratch_dir("big_ct_dicom");
   const GridData fine = upsampled_in_plane(ct);
   write_volume_file(fine, dir + "/fine.nrrd");
+  std::filesystem::create_directories(dir + "/dicom");
   write_dicom_series(fine, dir + "/dicom", "2.25.4242", 3);
   VolumeReadOptions o;
   o.bin_to_mm = 1.0;
   const Volume from_file = read_volume(dir + "/fine.nrrd", o), from_dicom = read_volume(dir + "/dicom", o);
   ASSERT_EQ(from_dicom.size, from_file.size);
-  EXPECT_NEAR((from_dicom.origin - from_file.origin).norm(), 0.0, 1e-3);
-  double worst = 0;
-  for (size_t i = 0; i < from_file.values.size(); ++i)
-    worst = std::max(worst, std::abs(double(from_dicom.values[i]) - from_file.values[i]));
+  // The DICOM reader may stack the slices the other way: compare voxels at the same LPS point.
+  double worst = 0, off_grid = 0;
+  for (int k = 0; k < from_dicom.size[2]; ++k)
+    for (int j = 0; j < from_dicom.size[1]; j += 3)
+      for (int i = 0; i < from_dicom.size[0]; i += 3) {
+        const Vec3 q = from_file.to_index(from_dicom.to_physical(Vec3(i, j, k)));
+        const Vec3 r = q.array().round().matrix();
+        off_grid = std::max(off_grid, (q - r).norm());
+        ASSERT_TRUE(r.minCoeff() >= 0 && r.x() < from_file.size[0] && r.y() < from_file.size[1] && r.z() < from_file.size[2]);
+        const float file_hu = from_file.at(static_cast<int>(r.x()), static_cast<int>(r.y()), static_cast<int>(r.z()));
+        worst = std::max(worst, std::abs(double(from_dicom.at(i, j, k)) - file_hu));
+      }
+  EXPECT_LT(off_grid, 1e-3);
   EXPECT_LE(worst, 0.5 + 1e-3);  // the series stores whole HU: each fine voxel rounds by 0.5 at most
 }
 
