@@ -14,6 +14,8 @@ PACKAGES=(
   libpcl-dev                           # PCL 1.13: published-method baselines
   libcli11-dev nlohmann-json3-dev
   libgtest-dev libbenchmark-dev
+  doxygen                              # API reference from the public headers (Docs.* tests)
+  clang libfuzzer-14-dev               # libFuzzer targets (scripts/fuzz.sh)
   libpng-dev libjpeg-dev
   librosbag-storage-dev libsensor-msgs-dev   # ROS 1 bag reader/writer: RealSense .bag recordings
   libroslz4-dev liblz4-dev libbz2-dev        # the bag's LZ4 / bz2 chunks

@@ -14,7 +14,7 @@ namespace facereg::test {
 // its own process, in parallel.
 const std::string& ct_model_dir();
 
-// simulate(skin, so) written as a capture folder (+ ground_truth.json) under build/test_out/<name>.
+// simulate(skin, so) written as a capture folder (+ ground_truth.json) under <build folder>/test_out/<name>.
 std::string write_sim(const std::string& name, const Mesh& skin, SimulateOptions so);
 
 nlohmann::json read_json(const std::string& path);

@@ -12,7 +12,7 @@ namespace facereg::test {
 
 std::string scratch_dir(const std::string& name) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::path(source_dir()) / "build" / "test_out" / name;
+  const fs::path dir = fs::path(FACEREG_BINARY_DIR) / "test_out" / name;  // the build folder running the tests
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir.string();

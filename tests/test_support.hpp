@@ -15,7 +15,7 @@ inline std::string sample_dicom() { return source_dir() + "/data/sample/ct_dicom
 // A file's whole content ("" when unreadable).
 std::string slurp(const std::string& path);
 
-// A fresh empty folder under build/test_out/<name>.
+// A fresh empty folder under <build folder>/test_out/<name>.
 std::string scratch_dir(const std::string& name);
 
 struct RunResult {

@@ -1,5 +1,5 @@
-// One RGB-D capture in the Open3D RealSense recorder layout (see DEVELOPERS.md):
-// camera_intrinsic.json, color/NNNNNN.{jpg,png}, depth/NNNNNN.png (uint16, aligned to colour).
+/// One RGB-D capture in the Open3D RealSense recorder layout (see DEVELOPERS.md):
+/// camera_intrinsic.json, color/NNNNNN.{jpg,png}, depth/NNNNNN.png (uint16, aligned to colour). @file
 #pragma once
 
 #include <string>
@@ -11,23 +11,23 @@
 namespace facereg {
 
 struct Capture {
-  PinholeCamera camera;        // colour intrinsics; depth is aligned to colour
-  double depth_scale = 0.001;  // metres per depth unit
+  PinholeCamera camera;        ///< colour intrinsics; depth is aligned to colour
+  double depth_scale = 0.001;  ///< metres per depth unit
   Image<Rgb> color;
-  Image<uint16_t> depth;  // 0 = no data
+  Image<uint16_t> depth;  ///< 0 = no data
   double depth_mm(int x, int y) const { return depth(x, y) * depth_scale * 1000.0; }
 };
 
-// Every valid depth pixel back-projected into the camera frame (mm), in pixel order; without
-// the pixels `skip` marks (non-zero), when given (e.g. find_occluders).
+/// Every valid depth pixel back-projected into the camera frame (mm), in pixel order; without
+/// the pixels `skip` marks (non-zero), when given (e.g. find_occluders).
 std::vector<Vec3> depth_points(const Capture& capture, const Image<uint8_t>* skip = nullptr);
 
-// Number of frames in a capture folder (counted from depth/). Throws InputError.
+/// Number of frames in a capture folder (counted from depth/). Throws InputError.
 int count_frames(const std::string& dir);
-// Reads frame `frame` (0-based index into the sorted depth/ and color/ files). Throws InputError
-// naming the file and the problem (missing, corrupt, size not matching the intrinsics, all-zero depth).
+/// Reads frame `frame` (0-based index into the sorted depth/ and color/ files). Throws InputError
+/// naming the file and the problem (missing, corrupt, size not matching the intrinsics, all-zero depth).
 Capture read_capture(const std::string& dir, int frame = 0);
-// Writes `capture` as frame `frame` (color as PNG). Creates folders as needed.
+/// Writes `capture` as frame `frame` (color as PNG). Creates folders as needed.
 void write_capture(const std::string& dir, const Capture& capture, int frame = 0);
 
 }  // namespace facereg

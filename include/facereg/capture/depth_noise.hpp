@@ -1,12 +1,12 @@
-// The depth noise of one capture, measured from its own surface (no CT): residuals of robust
-// local quadric fits over windows well beyond the stereo noise's correlation length, corrected
-// for the part of the correlated noise a quadric absorbs, for the depth quantisation and for
-// grazing incidence, pooled by the median over windows (edges, occluders and the nose's
-// non-quadric shape spoil a minority of windows). Method and figures: docs/verdict.md.
-//
-// The result is the coefficient c of sigma_z = c * z^2 (single frame, along the ray, at normal
-// incidence): the D415 datasheet's is subpixel / (focal * baseline) = 0.08 / (1004.7 * 55)
-// = 1.45e-6 / mm (NoiseModel, verdict.hpp), so c over that is the capture's noise scale.
+/// The depth noise of one capture, measured from its own surface (no CT): residuals of robust
+/// local quadric fits over windows well beyond the stereo noise's correlation length, corrected
+/// for the part of the correlated noise a quadric absorbs, for the depth quantisation and for
+/// grazing incidence, pooled by the median over windows (edges, occluders and the nose's
+/// non-quadric shape spoil a minority of windows). Method and figures: docs/verdict.md.
+///
+/// The result is the coefficient c of sigma_z = c * z^2 (single frame, along the ray, at normal
+/// incidence): the D415 datasheet's is subpixel / (focal * baseline) = 0.08 / (1004.7 * 55)
+/// = 1.45e-6 / mm (NoiseModel, verdict.hpp), so c over that is the capture's noise scale. @file
 #pragma once
 
 #include <cstddef>
@@ -16,31 +16,31 @@
 namespace facereg {
 
 struct DepthNoiseOptions {
-  // Noise correlation: the D4's stereo matching window, 7 px at the depth imagers' native
-  // 1280x720 (focal 1004.7 px), as in docs/simulator.md; in colour pixels a Gaussian of
-  // sigma = window / 2.355 * fx / focal. A window of +-window_sigmas of those on each side.
+  /// Noise correlation: the D4's stereo matching window, 7 px at the depth imagers' native
+  /// 1280x720 (focal 1004.7 px), as in docs/simulator.md; in colour pixels a Gaussian of
+  /// sigma = window / 2.355 * fx / focal. A window of +-window_sigmas of those on each side.
   double matching_window_px = 7.0;
   double depth_focal_px = 1004.7;
-  double window_sigmas = 3.0;     // 13 x 13 px at 640 x 480: larger windows see the face's shape (docs/verdict.md)
-  double min_valid = 0.9;         // fraction of a window's pixels with depth
-  double min_inliers = 0.9;       // fraction within 3 robust sigma of the fit
-  double grazing_cap = 3.0;       // noise grows as 1/cos(incidence), at most this factor
-  double max_incidence_deg = 60;  // windows seen more obliquely are skipped (the head's flanks: no quadric)
-  double near_band_mm = 200.0;    // pixels within this of the nearest depth (the head), when no mask
-  size_t max_windows = 400;       // evenly spaced: bounded time
+  double window_sigmas = 3.0;     ///< 13 x 13 px at 640 x 480: larger windows see the face's shape (docs/verdict.md)
+  double min_valid = 0.9;         ///< fraction of a window's pixels with depth
+  double min_inliers = 0.9;       ///< fraction within 3 robust sigma of the fit
+  double grazing_cap = 3.0;       ///< noise grows as 1/cos(incidence), at most this factor
+  double max_incidence_deg = 60;  ///< windows seen more obliquely are skipped (the head's flanks: no quadric)
+  double near_band_mm = 200.0;    ///< pixels within this of the nearest depth (the head), when no mask
+  size_t max_windows = 400;       ///< evenly spaced: bounded time
 };
 
 struct DepthNoiseEstimate {
-  bool ok = false;            // false: too few usable windows (then coefficient = 0)
-  double coefficient = 0;     // sigma_z = coefficient * z^2 (mm^-1), median over windows
-  double standard_error = 0;  // of the coefficient (1.4826 MAD / sqrt(windows))
+  bool ok = false;            ///< false: too few usable windows (then coefficient = 0)
+  double coefficient = 0;     ///< sigma_z = coefficient * z^2 (mm^-1), median over windows
+  double standard_error = 0;  ///< of the coefficient (1.4826 MAD / sqrt(windows))
   double median_depth_mm = 0;
-  int windows = 0;      // usable windows
-  double absorbed = 0;  // fraction of the correlated noise variance a window's quadric absorbs
+  int windows = 0;      ///< usable windows
+  double absorbed = 0;  ///< fraction of the correlated noise variance a window's quadric absorbs
 };
 
-// `mask` (optional, same size as the depth): the pixels to measure on (non-zero); empty = every
-// valid pixel within near_band_mm of the nearest depth.
+/// `mask` (optional, same size as the depth): the pixels to measure on (non-zero); empty = every
+/// valid pixel within near_band_mm of the nearest depth.
 DepthNoiseEstimate estimate_depth_noise(const Capture& capture, const DepthNoiseOptions& options = {}, const Image<uint8_t>& mask = {});
 
 }  // namespace facereg

@@ -1,15 +1,15 @@
-// Coarse registration without landmarks, for captures where dlib finds no face (a head turned
-// beyond ~35 deg, a mouth covered by a tube, taped eyes) or whose landmark pose was refused. The
-// CT face frame is posed facing the camera, then turned over a grid of yaw, pitch and roll; each
-// hypothesis is placed by matching the part of the CT face nearest to the camera with the
-// nearest part of the capture (the caller removes what stands off the face first:
-// capture/occluders.hpp), and polished by short ICPs, coarse to fine: every start on a few
-// hundred points, the best on more, the best of those on many. The score is the inlier fraction
-// (residual <= 3 sigma): points no hypothesis explains (a tube, tape, a drape) lower every score
-// alike and pull none. When two poses far apart score about equally, the forehead and the nose
-// -- which no occluder covers -- decide: the pose whose forehead and nose the capture's rays
-// confirm rather than contradict wins, if by a clear margin. It proposes a pose only: the fine stage and the verdict decide whether it is
-// the truth, exactly as for a landmark pose.
+/// Coarse registration without landmarks, for captures where dlib finds no face (a head turned
+/// beyond ~35 deg, a mouth covered by a tube, taped eyes) or whose landmark pose was refused. The
+/// CT face frame is posed facing the camera, then turned over a grid of yaw, pitch and roll; each
+/// hypothesis is placed by matching the part of the CT face nearest to the camera with the
+/// nearest part of the capture (the caller removes what stands off the face first:
+/// capture/occluders.hpp), and polished by short ICPs, coarse to fine: every start on a few
+/// hundred points, the best on more, the best of those on many. The score is the inlier fraction
+/// (residual <= 3 sigma): points no hypothesis explains (a tube, tape, a drape) lower every score
+/// alike and pull none. When two poses far apart score about equally, the forehead and the nose
+/// -- which no occluder covers -- decide: the pose whose forehead and nose the capture's rays
+/// confirm rather than contradict wins, if by a clear margin. It proposes a pose only: the fine stage and the verdict decide whether it is
+/// the truth, exactly as for a landmark pose. @file
 #pragma once
 
 #include <string>
@@ -22,50 +22,50 @@
 namespace facereg {
 
 struct SurfaceSearchRound {
-  size_t points;   // camera points per hypothesis (evenly spaced over the head)
-  int iterations;  // ICP iterations
-  size_t keep;     // hypotheses passed to the next round (the last round: compared for ambiguity)
+  size_t points;   ///< camera points per hypothesis (evenly spaced over the head)
+  int iterations;  ///< ICP iterations
+  size_t keep;     ///< hypotheses passed to the next round (the last round: compared for ambiguity)
 };
 
 struct SurfaceSearchOptions {
-  // Starting turns (deg): yaw about the camera's vertical axis, pitch about its horizontal one,
-  // roll about its optical axis: 11 x 5 x 3 = 165 starts. The face frame (eyes -> forehead) is
-  // tilted against the head's long axis by 20-30 deg on the sample, and the head's tilt to the
-  // camera is unknown, so pitch spans +-40. Every pose within the grid is <= 7.5 / 10 / 10 deg
-  // from a start in each angle, inside the ICP's 25 mm capture range (docs/benchmarks.md has the
-  // envelope this was measured on).
+  /// Starting turns (deg): yaw about the camera's vertical axis, pitch about its horizontal one,
+  /// roll about its optical axis: 11 x 5 x 3 = 165 starts. The face frame (eyes -> forehead) is
+  /// tilted against the head's long axis by 20-30 deg on the sample, and the head's tilt to the
+  /// camera is unknown, so pitch spans +-40. Every pose within the grid is <= 7.5 / 10 / 10 deg
+  /// from a start in each angle, inside the ICP's 25 mm capture range (docs/benchmarks.md has the
+  /// envelope this was measured on).
   std::vector<double> yaw_deg = {-75, -60, -45, -30, -15, 0, 15, 30, 45, 60, 75};
   std::vector<double> pitch_deg = {-40, -20, 0, 20, 40};
   std::vector<double> roll_deg = {-20, 0, 20};
-  double head_depth_mm = 200;  // capture points within this of the 2nd-percentile depth: the head, not the drapes
+  double head_depth_mm = 200;  ///< capture points within this of the 2nd-percentile depth: the head, not the drapes
   std::vector<SurfaceSearchRound> rounds = {{200, 6, 12}, {800, 10, 4}, {2000, 20, 4}};
-  // Ambiguous when a pose more than 20 deg from the best scores >= this fraction of its score ...
+  /// Ambiguous when a pose more than 20 deg from the best scores >= this fraction of its score ...
   double max_runner_up_ratio = 0.9;
-  // ... unless one of them sees at least this many times the forehead and nose the others see.
+  /// ... unless one of them sees at least this many times the forehead and nose the others see.
   double evidence_margin = 1.2;
-  double noise_sigma_mm = 0.6;  // inlier scale of the score (|r| <= 3 sigma)
-  int threads = 0;              // workers; 0 = std::thread::hardware_concurrency()
+  double noise_sigma_mm = 0.6;  ///< inlier scale of the score (|r| <= 3 sigma)
+  int threads = 0;              ///< workers; 0 = std::thread::hardware_concurrency()
 };
 
 struct SurfaceSearchResult {
   bool ok = false;
   std::string reason;
   Rigid ct_to_camera = Rigid::Identity();
-  double yaw_deg = 0, pitch_deg = 0, roll_deg = 0;  // where the winner started (not where it ended)
-  double score = 0;                                 // inlier fraction of the polished fit
-  double runner_up_score = 0;                       // of the best polished hypothesis more than 20 deg away from the winner
-  // Set when the runner-up was close: of the CT forehead and nose facing the camera, the share
-  // the capture confirms along the camera rays (seen / (seen + contradicted by a measurement
-  // behind it)), under the winner and under the best of the close rivals.
+  double yaw_deg = 0, pitch_deg = 0, roll_deg = 0;  ///< where the winner started (not where it ended)
+  double score = 0;                                 ///< inlier fraction of the polished fit
+  double runner_up_score = 0;                       ///< of the best polished hypothesis more than 20 deg away from the winner
+  /// Set when the runner-up was close: of the CT forehead and nose facing the camera, the share
+  /// the capture confirms along the camera rays (seen / (seen + contradicted by a measurement
+  /// behind it)), under the winner and under the best of the close rivals.
   double evidence = 0, runner_up_evidence = 0;
   int hypotheses = 0;
 };
 
-// The capture's head: the points within `head_depth_mm` of the 2nd-percentile depth.
+/// The capture's head: the points within `head_depth_mm` of the 2nd-percentile depth.
 std::vector<Vec3> head_points(const std::vector<Vec3>& camera_points, double head_depth_mm);
 
-// `camera_points`: the valid depth points of the capture (occluders removed), camera mm.
-// `frame`: the CT face frame.
+/// `camera_points`: the valid depth points of the capture (occluders removed), camera mm.
+/// `frame`: the CT face frame.
 SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& frame, const std::vector<Vec3>& camera_points,
                                    const SurfaceSearchOptions& options = {});
 

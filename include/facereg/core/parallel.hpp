@@ -1,6 +1,6 @@
-// Independent work items on a few threads, deterministically: worker w (this thread is worker 0)
-// takes items w, w + workers, ..., so each item is written by one thread only and the result
-// does not depend on the split.
+/// Independent work items on a few threads, deterministically: worker w (this thread is worker 0)
+/// takes items w, w + workers, ..., so each item is written by one thread only and the result
+/// does not depend on the split. @file
 #pragma once
 
 #include <algorithm>
@@ -9,7 +9,7 @@
 
 namespace facereg {
 
-// std::thread::hardware_concurrency(), at least 1.
+/// std::thread::hardware_concurrency(), at least 1.
 inline int default_workers() { return std::max(1, static_cast<int>(std::thread::hardware_concurrency())); }
 
 template <typename T, typename Fn>

@@ -1,4 +1,4 @@
-// Picking from lists: a quantile of values, an evenly spaced subset of points.
+/// Picking from lists: a quantile of values, an evenly spaced subset of points. @file
 #pragma once
 
 #include <algorithm>
@@ -6,8 +6,8 @@
 
 namespace facereg {
 
-// The value below which `fraction` of `v` lies: element floor(fraction * n) of the sorted values
-// (n / 2, the upper middle, for the median). T{} when `v` is empty.
+/// The value below which `fraction` of `v` lies: element floor(fraction * n) of the sorted values
+/// (n / 2, the upper middle, for the median). T{} when `v` is empty.
 template <typename T>
 T quantile(std::vector<T> v, double fraction) {
   if (v.empty()) return T{};
@@ -21,8 +21,8 @@ T median(std::vector<T> v) {
   return quantile(std::move(v), 0.5);
 }
 
-// At most `count` items of `items`, evenly spaced in their order (all of them when there are
-// fewer): in pixel order that keeps the spatial coverage.
+/// At most `count` items of `items`, evenly spaced in their order (all of them when there are
+/// fewer): in pixel order that keeps the spatial coverage.
 template <typename T>
 std::vector<T> evenly_spaced(const std::vector<T>& items, size_t count) {
   if (items.size() <= count) return items;

@@ -1,6 +1,6 @@
-// The face region the fine stage registers: eyes, nose and forehead -- the parts that stay
-// rigid under intubation -- and not the mouth, chin, tube or background. Defined in a frame
-// fixed to the face by its landmarks, so the same region is cut on the CT and on the camera side.
+/// The face region the fine stage registers: eyes, nose and forehead -- the parts that stay
+/// rigid under intubation -- and not the mouth, chin, tube or background. Defined in a frame
+/// fixed to the face by its landmarks, so the same region is cut on the CT and on the camera side. @file
 #pragma once
 
 #include <optional>
@@ -9,23 +9,23 @@
 
 namespace facereg {
 
-// origin between the eye centres; u toward the subject's left, v up (toward the forehead),
-// w = u x v out of the face (anterior). Right-handed in both LPS and the camera frame.
+/// origin between the eye centres; u toward the subject's left, v up (toward the forehead),
+/// w = u x v out of the face (anterior). Right-handed in both LPS and the camera frame.
 struct FaceFrame {
   Vec3 origin = Vec3::Zero();
-  Mat3 axes = Mat3::Identity();  // columns u, v, w
-  double interocular_mm = 0;     // distance between the eye centres
-  double nose_base_v_mm = 0;     // v of landmark 33 (subnasale), negative
+  Mat3 axes = Mat3::Identity();  ///< columns u, v, w
+  double interocular_mm = 0;     ///< distance between the eye centres
+  double nose_base_v_mm = 0;     ///< v of landmark 33 (subnasale), negative
   Vec3 local(const Vec3& p) const { return axes.transpose() * (p - origin); }
 };
 
-// Needs both eyes (any of 36..41 and 42..47) and landmark 33. Empty otherwise.
+/// Needs both eyes (any of 36..41 and 42..47) and landmark 33. Empty otherwise.
 std::optional<FaceFrame> face_frame(const Landmarks3D& landmarks);
 
-// A box in face coordinates, sized from the interocular distance d (~60-65 mm in adults):
-// |u| <= 0.95 d (to the temples), v from the nose base (33: the upper lip below it deforms
-// around a tube) up to 1.2 d above the eyes (the forehead), w within [-1.0 d, +0.9 d] of the
-// eye plane (the nose tip is ~0.4 d in front, the temples ~0.6 d behind).
+/// A box in face coordinates, sized from the interocular distance d (~60-65 mm in adults):
+/// |u| <= 0.95 d (to the temples), v from the nose base (33: the upper lip below it deforms
+/// around a tube) up to 1.2 d above the eyes (the forehead), w within [-1.0 d, +0.9 d] of the
+/// eye plane (the nose tip is ~0.4 d in front, the temples ~0.6 d behind).
 struct FaceRegion {
   FaceFrame frame;
   double u_half = 0, v_min = 0, v_max = 0, w_min = 0, w_max = 0;

@@ -1,8 +1,8 @@
-// Fine registration: rigid point-to-plane ICP of the camera face points onto the CT skin.
-// Gauss-Newton on the 6 rigid DoF, Geman-McClure kernel with its scale from the expected sensor
-// noise, correspondences bounded by a distance that shrinks over the iterations, and only
-// correspondences on CT skin facing the camera. The CT side (points, normals, KD-tree) is built
-// once into a FineTarget and reused for every capture.
+/// Fine registration: rigid point-to-plane ICP of the camera face points onto the CT skin.
+/// Gauss-Newton on the 6 rigid DoF, Geman-McClure kernel with its scale from the expected sensor
+/// noise, correspondences bounded by a distance that shrinks over the iterations, and only
+/// correspondences on CT skin facing the camera. The CT side (points, normals, KD-tree) is built
+/// once into a FineTarget and reused for every capture. @file
 #pragma once
 
 #include <memory>
@@ -15,32 +15,32 @@
 namespace facereg {
 
 struct FineTarget {
-  std::vector<Vec3f> points;                // CT skin, LPS mm
-  std::vector<Vec3f> normals;               // outward unit normals
-  std::shared_ptr<const PointIndex> index;  // over `points`; shared: copies of a target are cheap
+  std::vector<Vec3f> points;                ///< CT skin, LPS mm
+  std::vector<Vec3f> normals;               ///< outward unit normals
+  std::shared_ptr<const PointIndex> index;  ///< over `points`; shared: copies of a target are cheap
   size_t size() const { return points.size(); }
 };
 
-// `ct_skin` must carry normals. Throws std::invalid_argument otherwise.
+/// `ct_skin` must carry normals. Throws std::invalid_argument otherwise.
 FineTarget make_fine_target(const PointCloud& ct_skin);
 
 struct FineOptions {
   int max_iterations = 40;
-  // Correspondence bound: starts at the coarse stage's error budget and shrinks by `shrink` per
-  // iteration down to `final_max_distance_mm` (~6 sigma of the sensor noise at 700 mm, so no
-  // genuine point is cut off but a tube or a bump is).
+  /// Correspondence bound: starts at the coarse stage's error budget and shrinks by `shrink` per
+  /// iteration down to `final_max_distance_mm` (~6 sigma of the sensor noise at 700 mm, so no
+  /// genuine point is cut off but a tube or a bump is).
   double initial_max_distance_mm = 12.0;
   double final_max_distance_mm = 4.0;
   double shrink = 0.75;
-  // Expected point-to-plane residual scale (sensor + model noise, mm): the Geman-McClure scale is
-  // kernel_sigmas * noise_sigma_mm at the end (and max(that, bound / 3) while the bound shrinks),
-  // inliers are |r| <= inlier_sigmas * noise_sigma_mm.
+  /// Expected point-to-plane residual scale (sensor + model noise, mm): the Geman-McClure scale is
+  /// kernel_sigmas * noise_sigma_mm at the end (and max(that, bound / 3) while the bound shrinks),
+  /// inliers are |r| <= inlier_sigmas * noise_sigma_mm.
   double noise_sigma_mm = 0.5;
   double kernel_sigmas = 3.0;
   double inlier_sigmas = 3.0;
-  // Converged when an update moves less than this (rotation rad, translation mm) once the bound
-  // has reached its final value.
-  double rotation_tolerance_rad = 5e-5;  // 5 um at 100 mm from the face
+  /// Converged when an update moves less than this (rotation rad, translation mm) once the bound
+  /// has reached its final value.
+  double rotation_tolerance_rad = 5e-5;  ///< 5 um at 100 mm from the face
   double translation_tolerance_mm = 5e-3;
   int min_correspondences = 50;
 };
@@ -49,15 +49,15 @@ struct FineResult {
   Rigid ct_to_camera = Rigid::Identity();
   int iterations = 0;
   bool converged = false;
-  std::string convergence;  // "converged", "max_iterations", "too_few_correspondences", "degenerate"
+  std::string convergence;  ///< "converged", "max_iterations", "too_few_correspondences", "degenerate"
   size_t source_points = 0;
-  size_t correspondences = 0;  // within the final bound, on skin facing the camera
-  size_t inliers = 0;          // |r| <= inlier_sigmas * noise_sigma_mm
-  double inlier_fraction = 0;  // inliers / source_points
+  size_t correspondences = 0;  ///< within the final bound, on skin facing the camera
+  size_t inliers = 0;          ///< |r| <= inlier_sigmas * noise_sigma_mm
+  double inlier_fraction = 0;  ///< inliers / source_points
   double inlier_rmse_mm = 0;
   double final_max_distance_mm = 0;
-  // Per source point at the final pose: the target index (-1: none within the final bound) and
-  // the signed point-to-plane residual (mm, > 0 = camera point in front of the skin; NaN: none).
+  /// Per source point at the final pose: the target index (-1: none within the final bound) and
+  /// the signed point-to-plane residual (mm, > 0 = camera point in front of the skin; NaN: none).
   std::vector<int> match;
   std::vector<float> residual_mm;
 };

@@ -1,4 +1,4 @@
-// A static KD-tree (nanoflann) over 3D points: bounded nearest-neighbour queries.
+/// A static KD-tree (nanoflann) over 3D points: bounded nearest-neighbour queries. @file
 #pragma once
 
 #include <memory>
@@ -15,7 +15,7 @@ class PointIndex {
   PointIndex(const PointIndex&) = delete;
   PointIndex& operator=(const PointIndex&) = delete;
 
-  // Index of the nearest point strictly within `max_distance_mm` of `q`, or -1.
+  /// Index of the nearest point strictly within `max_distance_mm` of `q`, or -1.
   int nearest(const Vec3f& q, float max_distance_mm) const;
   const std::vector<Vec3f>& points() const;
 

@@ -1,5 +1,5 @@
-// The registration pipeline, one capture at a time against a CT prepared once:
-// capture -> camera landmarks -> coarse (landmarks) -> face crop -> fine (ICP) -> verdict.
+/// The registration pipeline, one capture at a time against a CT prepared once:
+/// capture -> camera landmarks -> coarse (landmarks) -> face crop -> fine (ICP) -> verdict. @file
 #pragma once
 
 #include <string>
@@ -21,17 +21,17 @@
 
 namespace facereg {
 
-// Everything the CT gives, prepared once and reused for every capture.
+/// Everything the CT gives, prepared once and reused for every capture.
 struct CtModel {
-  Mesh skin;                 // LPS mm
-  Landmarks3D landmarks;     // CT face landmarks on the skin, LPS mm
-  FaceRegion region;         // the face region, from the landmarks
-  FineTarget target;         // skin samples of the region (+ margin) with normals, KD-tree built
-  std::vector<Vec3> probes;  // points inside the head where the verdict gauges the TRE (interior_probe_points)
-  double iso_hu = 0;         // skin iso-value, volume units (NaN when unknown, e.g. from a cached model)
-  std::string modality;      // "CT" or "MR" (DICOM tag, else the histogram's guess); empty when unknown
-  // The verdict's skin-model error for this volume (SkinInfo::model_sigma_mm; the CT default
-  // when unknown): register_capture puts it in the noise model.
+  Mesh skin;                 ///< LPS mm
+  Landmarks3D landmarks;     ///< CT face landmarks on the skin, LPS mm
+  FaceRegion region;         ///< the face region, from the landmarks
+  FineTarget target;         ///< skin samples of the region (+ margin) with normals, KD-tree built
+  std::vector<Vec3> probes;  ///< points inside the head where the verdict gauges the TRE (interior_probe_points)
+  double iso_hu = 0;         ///< skin iso-value, volume units (NaN when unknown, e.g. from a cached model)
+  std::string modality;      ///< "CT" or "MR" (DICOM tag, else the histogram's guess); empty when unknown
+  /// The verdict's skin-model error for this volume (SkinInfo::model_sigma_mm; the CT default
+  /// when unknown): register_capture puts it in the noise model.
   double model_sigma_mm = NoiseModel{}.model_sigma_mm;
   struct Timing {
     double read_s = 0, skin_s = 0, face_s = 0, target_s = 0, total_s = 0;
@@ -39,48 +39,48 @@ struct CtModel {
 };
 
 struct CtModelOptions {
-  double sample_spacing_mm = 1.0;  // CT skin samples for the fine stage (~ the camera's pixel footprint)
-  // The target reaches this far beyond the face region, so that camera points at the crop's edge
-  // find their true match (a target cut at the crop would pull them inward).
+  double sample_spacing_mm = 1.0;  ///< CT skin samples for the fine stage (~ the camera's pixel footprint)
+  /// The target reaches this far beyond the face region, so that camera points at the crop's edge
+  /// find their true match (a target cut at the crop would pull them inward).
   double target_margin_mm = 20.0;
 };
 
-// From a skin mesh and its landmarks (throws Refusal when the landmarks do not give a face frame).
+/// From a skin mesh and its landmarks (throws Refusal when the landmarks do not give a face frame).
 CtModel make_ct_model(Mesh skin, const Landmarks3D& landmarks, const CtModelOptions& options = {});
-// What the volume and its skin tell the model: level, modality, the verdict's model sigma.
+/// What the volume and its skin tell the model: level, modality, the verdict's model sigma.
 void set_volume_facts(CtModel& model, const VolumeReadInfo& read, const SkinInfo& skin);
-// read_volume + extract_skin + find_ct_face + make_ct_model, with the modality, the skin level
-// and the model sigma filled in. Throws InputError / Refusal.
+/// read_volume + extract_skin + find_ct_face + make_ct_model, with the modality, the skin level
+/// and the model sigma filled in. Throws InputError / Refusal.
 CtModel prepare_ct_model(const std::string& ct_path, const FaceDetector& detector, const CtModelOptions& options = {});
-// The output folder of `facereg ct-face` (skin.ply, ct_face.json) as a model: skips the CT
-// (modality, level and model sigma from ct_face.json when it has them).
+/// The output folder of `facereg ct-face` (skin.ply, ct_face.json) as a model: skips the CT
+/// (modality, level and model sigma from ct_face.json when it has them).
 CtModel load_ct_model(const std::string& ct_face_dir, const CtModelOptions& options = {});
 
-// Per-pixel median of the valid depths of `frames` (same camera); a pixel valid in fewer than
-// half the frames is dropped (flicker at edges). Colour from the first frame.
+/// Per-pixel median of the valid depths of `frames` (same camera); a pixel valid in fewer than
+/// half the frames is dropped (flicker at edges). Colour from the first frame.
 Capture fuse_frames(const std::vector<Capture>& frames);
 
 struct RegisterOptions {
   CameraLandmarkOptions landmarks;
-  OccluderOptions occluders;  // what stands off the face is removed before the crop and the search
+  OccluderOptions occluders;  ///< what stands off the face is removed before the crop and the search
   CoarseOptions coarse;
-  FineOptions fine;  // noise_sigma_mm is set from the noise model per capture
+  FineOptions fine;  ///< noise_sigma_mm is set from the noise model per capture
   VerdictThresholds verdict;
-  // No face in the colour frame nor the depth surface (a head turned beyond ~35 deg), or a
-  // landmark pose that fine and the verdict refused (the landmarks of a turned face can be far
-  // off): search the pose over the surface before refusing (surface_search.hpp).
+  /// No face in the colour frame nor the depth surface (a head turned beyond ~35 deg), or a
+  /// landmark pose that fine and the verdict refused (the landmarks of a turned face can be far
+  /// off): search the pose over the surface before refusing (surface_search.hpp).
   bool surface_search = true;
   SurfaceSearchOptions search;
-  // The search path's verdict is calibrated on captures at the datasheet's noise only. Above it
-  // (measured noise scale > this), far-turned faces at 2x noise were accepted with max TRE
-  // 2.0-2.3 mm while the jackknife spread said 0.6-1.2 mm (facereg_envelope_study, 2026-12-14,
-  // docs/benchmarks.md): refused (rule "noisy_search") until a study calibrates that path.
+  /// The search path's verdict is calibrated on captures at the datasheet's noise only. Above it
+  /// (measured noise scale > this), far-turned faces at 2x noise were accepted with max TRE
+  /// 2.0-2.3 mm while the jackknife spread said 0.6-1.2 mm (facereg_envelope_study, 2026-12-14,
+  /// docs/benchmarks.md): refused (rule "noisy_search") until a study calibrates that path.
   double max_search_noise_scale = 1.0;
-  int frames = 1;  // how many frames the capture fused (noise model)
-  // Measure the capture's depth noise (depth_noise.hpp) and scale the noise model by it; false =
-  // the datasheet's (scale 1).
+  int frames = 1;  ///< how many frames the capture fused (noise model)
+  /// Measure the capture's depth noise (depth_noise.hpp) and scale the noise model by it; false =
+  /// the datasheet's (scale 1).
   bool measure_noise = true;
-  size_t max_face_points = 8000;  // pixel-stride subsampling above this (fine-stage time)
+  size_t max_face_points = 8000;  ///< pixel-stride subsampling above this (fine-stage time)
 };
 
 struct RegistrationTiming {
@@ -89,25 +89,25 @@ struct RegistrationTiming {
 
 struct Registration {
   bool ok = false;
-  std::string stage;                       // the stage that refused: "landmarks", "coarse", "fine", "verdict"; empty when ok
-  std::string reason;                      // why, one line
-  std::string rule;                        // the verdict test that refused (Verdict::rule); empty otherwise
-  Rigid ct_to_camera = Rigid::Identity();  // meaningful only when ok
+  std::string stage;                       ///< the stage that refused: "landmarks", "coarse", "fine", "verdict"; empty when ok
+  std::string reason;                      ///< why, one line
+  std::string rule;                        ///< the verdict test that refused (Verdict::rule); empty otherwise
+  Rigid ct_to_camera = Rigid::Identity();  ///< meaningful only when ok
   CameraLandmarks camera_landmarks;
   CoarseResult coarse;
-  SurfaceSearchResult search;  // filled when the camera landmarks were not found
+  SurfaceSearchResult search;  ///< filled when the camera landmarks were not found
   FineResult fine;
   Evidence evidence;
   Stability stability;
   NoiseModel noise;
-  std::vector<Vec3> face_points;      // camera mm, the cropped face points fine registered
-  size_t occluder_pixels = 0;         // depth pixels find_occluders removed
-  DepthNoiseEstimate noise_estimate;  // the capture's own noise (when measure_noise)
+  std::vector<Vec3> face_points;      ///< camera mm, the cropped face points fine registered
+  size_t occluder_pixels = 0;         ///< depth pixels find_occluders removed
+  DepthNoiseEstimate noise_estimate;  ///< the capture's own noise (when measure_noise)
   RegistrationTiming timing;
 };
 
-// Never throws for an untrustworthy result (ok = false with the reason); InputError only for a
-// capture that cannot be used.
+/// Never throws for an untrustworthy result (ok = false with the reason); InputError only for a
+/// capture that cannot be used.
 Registration register_capture(const CtModel& model, const Capture& capture, const FaceDetector& detector,
                               const RegisterOptions& options = {});
 

@@ -1,6 +1,6 @@
-// The simulator's RealSense .bag (facereg simulate --bag): colour at the colour camera's own
-// intrinsics, depth NOT aligned, rendered from the depth imager's own pose and intrinsics, with
-// the depth->colour extrinsics a D415 reports. The truth stays the colour camera's ct_to_camera.
+/// The simulator's RealSense .bag (facereg simulate --bag): colour at the colour camera's own
+/// intrinsics, depth NOT aligned, rendered from the depth imager's own pose and intrinsics, with
+/// the depth->colour extrinsics a D415 reports. The truth stays the colour camera's ct_to_camera. @file
 #pragma once
 
 #include "facereg/capture/bag.hpp"
@@ -10,24 +10,24 @@ namespace facereg {
 
 struct BagSimOptions {
   int depth_width = 1280, depth_height = 720;
-  double depth_fx = 0;  // 0: SimulateOptions::depth_focal_px (native 1280x720) scaled to depth_width
-  // Depth imager (left IR) -> colour camera, mm: the D415's colour camera sits ~15 mm to the
-  // right of the left imager, with a factory rotation well under 0.5 deg.
+  double depth_fx = 0;  ///< 0: SimulateOptions::depth_focal_px (native 1280x720) scaled to depth_width
+  /// Depth imager (left IR) -> colour camera, mm: the D415's colour camera sits ~15 mm to the
+  /// right of the left imager, with a factory rotation well under 0.5 deg.
   Rigid depth_to_color = default_depth_to_color();
   static Rigid default_depth_to_color();
 };
 
 struct BagSimulation {
-  Simulation color;        // the colour camera's simulation: its pose is the truth
-  BagRecording recording;  // what simulate --bag writes
+  Simulation color;        ///< the colour camera's simulation: its pose is the truth
+  BagRecording recording;  ///< what simulate --bag writes
 };
 
-// The depth imager's pinhole for these options.
+/// The depth imager's pinhole for these options.
 PinholeCamera simulated_depth_camera(const SimulateOptions& options, const BagSimOptions& bag);
 
-// Throws InputError (as simulate) when the face leaves either view.
+/// Throws InputError (as simulate) when the face leaves either view.
 BagSimulation simulate_bag(const Mesh& skin, const SimulateOptions& options, const BagSimOptions& bag = {});
-// simulate_bag + write_bag to `path`; returns the colour camera's simulation (the truth).
+/// simulate_bag + write_bag to `path`; returns the colour camera's simulation (the truth).
 Simulation write_simulated_bag(const std::string& path, const Mesh& skin, const SimulateOptions& options, const BagSimOptions& bag = {});
 
 }  // namespace facereg

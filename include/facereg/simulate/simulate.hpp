@@ -1,19 +1,19 @@
-// An Intel RealSense D415 looking at the patient's CT skin: what the camera would capture from
-// a chosen pose, with the true CT->camera transform. The physics and its sources are in
-// docs/simulator.md; every constant below is documented there.
-//
-// Pose: frontal = the camera on the face side (anterior, -Y LPS) looking posteriorly (+Y), image
-// up = superior (+Z). Camera axes in LPS for the frontal pose: x = +X (the patient's left, on the
-// image right), y = -Z (inferior), z = +Y (posterior). The head turns about its centre (the
-// skin's bounding-box centre), which stays on the optical axis:
-//   yaw   about the head's superior axis (+Z LPS), right-handed: +yaw turns the nose toward the
-//         patient's left, i.e. to the image right;
-//   pitch about the camera's x axis (the patient's left-right axis, +X LPS), right-handed:
-//         +pitch moves the nose down in the image (chin toward the chest, as in a nod);
-//   roll  about the optical axis (+Y LPS in the frontal pose), right-handed: +roll moves the top
-//         of the head toward the image right.
-// Applied in that order: head = R_Y(roll) * R_X(pitch) * R_Z(yaw) about the head centre.
-// Distance: the camera z of the skin vertex nearest to the camera (the nose tip when frontal).
+/// An Intel RealSense D415 looking at the patient's CT skin: what the camera would capture from
+/// a chosen pose, with the true CT->camera transform. The physics and its sources are in
+/// docs/simulator.md; every constant below is documented there.
+///
+/// Pose: frontal = the camera on the face side (anterior, -Y LPS) looking posteriorly (+Y), image
+/// up = superior (+Z). Camera axes in LPS for the frontal pose: x = +X (the patient's left, on the
+/// image right), y = -Z (inferior), z = +Y (posterior). The head turns about its centre (the
+/// skin's bounding-box centre), which stays on the optical axis:
+/// yaw   about the head's superior axis (+Z LPS), right-handed: +yaw turns the nose toward the
+/// patient's left, i.e. to the image right;
+/// pitch about the camera's x axis (the patient's left-right axis, +X LPS), right-handed:
+/// +pitch moves the nose down in the image (chin toward the chest, as in a nod);
+/// roll  about the optical axis (+Y LPS in the frontal pose), right-handed: +roll moves the top
+/// of the head toward the image right.
+/// Applied in that order: head = R_Y(roll) * R_X(pitch) * R_Z(yaw) about the head centre.
+/// Distance: the camera z of the skin vertex nearest to the camera (the nose tip when frontal). @file
 #pragma once
 
 #include <cstdint>
@@ -28,111 +28,111 @@ namespace facereg {
 
 struct SimulateOptions {
   double yaw_deg = 0, pitch_deg = 0, roll_deg = 0;
-  double distance_mm = 500;  // camera z of the nearest skin point
+  double distance_mm = 500;  ///< camera z of the nearest skin point
   uint64_t seed = 0;
-  double depth_scale = 0.001;  // metres per depth unit (D415 default: 1 mm)
-  double noise = 1.0;          // scales the depth noise sigma; 0 = noise-free depth (still quantised)
+  double depth_scale = 0.001;  ///< metres per depth unit (D415 default: 1 mm)
+  double noise = 1.0;          ///< scales the depth noise sigma; 0 = noise-free depth (still quantised)
   int width = 640, height = 480;
-  double fx = 0, fy = 0;  // colour focal lengths (px); 0 = the D415 colour camera at width x height
-  int frames = 1;         // same pose, independent noise
+  double fx = 0, fy = 0;  ///< colour focal lengths (px); 0 = the D415 colour camera at width x height
+  int frames = 1;         ///< same pose, independent noise
 
-  // The operating room's occluders (occluders.hpp, docs/simulator.md). 0 = drawn from the seed
-  // within the realistic range (the value used is in the layout / ground_truth.json).
-  bool tube = false;  // endotracheal tube from the lips, bending away, connector and hose beyond
+  /// The operating room's occluders (occluders.hpp, docs/simulator.md). 0 = drawn from the seed
+  /// within the realistic range (the value used is in the layout / ground_truth.json).
+  bool tube = false;  ///< endotracheal tube from the lips, bending away, connector and hose beyond
   TubeSide tube_side = TubeSide::kChest;
-  double tube_bend_deg = 0;            // off the anterior axis; 0 = drawn in 30..70
-  double tube_diameter_mm = 0;         // outer; 0 = drawn in 9..12
-  bool tape = false;                   // a strip across the upper lip and cheeks
-  bool eye_pads = false;               // gauze pads over the closed eyes
-  DrapeEdge drape = DrapeEdge::kNone;  // a cloth over the face below the chin or the nose tip
-  bool headrest = false;               // headrest / pin-clamp bars at the sides of the head
-  // The depth noise sigma varies smoothly across the image within 1 +- noise_texture (a unit
-  // that is noisier in one corner than another); 0 = uniform, as before.
+  double tube_bend_deg = 0;            ///< off the anterior axis; 0 = drawn in 30..70
+  double tube_diameter_mm = 0;         ///< outer; 0 = drawn in 9..12
+  bool tape = false;                   ///< a strip across the upper lip and cheeks
+  bool eye_pads = false;               ///< gauze pads over the closed eyes
+  DrapeEdge drape = DrapeEdge::kNone;  ///< a cloth over the face below the chin or the nose tip
+  bool headrest = false;               ///< headrest / pin-clamp bars at the sides of the head
+  /// The depth noise sigma varies smoothly across the image within 1 +- noise_texture (a unit
+  /// that is noisier in one corner than another); 0 = uniform, as before.
   double noise_texture = 0;
 
-  // The patient's skin as the camera sees it, against the CT's iso-surface (docs/simulator.md):
-  // moved along its outward normal by skin_offset_mm (iso-value / partial-volume bias) plus a
-  // smooth random field of RMS skin_deform_mm and the given wavelength (soft-tissue change between
-  // scan and capture). The bone, and so the truth ct_to_camera, does not move.
+  /// The patient's skin as the camera sees it, against the CT's iso-surface (docs/simulator.md):
+  /// moved along its outward normal by skin_offset_mm (iso-value / partial-volume bias) plus a
+  /// smooth random field of RMS skin_deform_mm and the given wavelength (soft-tissue change between
+  /// scan and capture). The bone, and so the truth ct_to_camera, does not move.
   double skin_offset_mm = 0;
   double skin_deform_mm = 0;
   double skin_deform_wavelength_mm = 60;
 
-  // Sensor model (docs/simulator.md). Defaults are the D415's.
-  double dropout = 0.01;              // fraction of valid pixels randomly lost
-  double subpixel = 0.08;             // stereo matching subpixel RMS (px)
-  double baseline_mm = 55.0;          // left-right imager baseline
-  double depth_focal_px = 1004.7;     // depth imager focal length at native 1280x720, HFOV 65 deg
-  double stereo_window_px = 7.0;      // matching window at native resolution: the noise correlation
-  double grazing_invalid_deg = 78.0;  // incidence beyond this: no depth
-  double grazing_noise_cap = 3.0;     // noise grows as 1/cos(incidence), at most this factor
-  double halo_px = 2.0;               // invalid band around depth discontinuities (colour px)
-  double background_gap_mm = 30.0;    // drape plane this far behind the farthest skin point
-  double color_noise_dn = 2.0;        // colour sensor noise, 8-bit DN RMS
+  /// Sensor model (docs/simulator.md). Defaults are the D415's.
+  double dropout = 0.01;              ///< fraction of valid pixels randomly lost
+  double subpixel = 0.08;             ///< stereo matching subpixel RMS (px)
+  double baseline_mm = 55.0;          ///< left-right imager baseline
+  double depth_focal_px = 1004.7;     ///< depth imager focal length at native 1280x720, HFOV 65 deg
+  double stereo_window_px = 7.0;      ///< matching window at native resolution: the noise correlation
+  double grazing_invalid_deg = 78.0;  ///< incidence beyond this: no depth
+  double grazing_noise_cap = 3.0;     ///< noise grows as 1/cos(incidence), at most this factor
+  double halo_px = 2.0;               ///< invalid band around depth discontinuities (colour px)
+  double background_gap_mm = 30.0;    ///< drape plane this far behind the farthest skin point
+  double color_noise_dn = 2.0;        ///< colour sensor noise, 8-bit DN RMS
 
-  // Render from another camera than the colour one (simulate --bag: the depth imager), placed
-  // by colour -> view; the pose and so the truth stay the colour camera's (bag_sim.hpp).
+  /// Render from another camera than the colour one (simulate --bag: the depth imager), placed
+  /// by colour -> view; the pose and so the truth stay the colour camera's (bag_sim.hpp).
   bool render_other_view = false;
   PinholeCamera view_camera;
   Rigid color_to_view = Rigid::Identity();
 };
 
-// The D415 colour camera (OV2740: HFOV 69.4 deg at 1920x1080, square pixels) at width x height:
-// modes with another aspect ratio crop the sensor, so the scale is max(W/1920, H/1080).
+/// The D415 colour camera (OV2740: HFOV 69.4 deg at 1920x1080, square pixels) at width x height:
+/// modes with another aspect ratio crop the sensor, so the scale is max(W/1920, H/1080).
 PinholeCamera d415_color_camera(int width, int height);
 
-// RMS depth noise of the D415 at depth z (mm): z^2 * subpixel / (depth_focal_px * baseline) * noise.
+/// RMS depth noise of the D415 at depth z (mm): z^2 * subpixel / (depth_focal_px * baseline) * noise.
 double d415_depth_rms_mm(double z_mm, const SimulateOptions& options);
 
-// Throws InputError naming the option when `options` cannot be simulated.
+/// Throws InputError naming the option when `options` cannot be simulated.
 void validate(const SimulateOptions& options);
 
 struct SimulatedPose {
   Rigid ct_to_camera = Rigid::Identity();
-  Vec3 head_centre_ct = Vec3::Zero();  // bounding-box centre of the skin, LPS mm
-  Vec3 nearest_ct = Vec3::Zero();      // the skin vertex nearest to the camera (defines distance)
-  double farthest_z_mm = 0;            // camera z of the skin vertex farthest from the camera
+  Vec3 head_centre_ct = Vec3::Zero();  ///< bounding-box centre of the skin, LPS mm
+  Vec3 nearest_ct = Vec3::Zero();      ///< the skin vertex nearest to the camera (defines distance)
+  double farthest_z_mm = 0;            ///< camera z of the skin vertex farthest from the camera
 };
 SimulatedPose simulated_pose(const Mesh& skin, const SimulateOptions& options);
 
-// A 600 x 600 mm square in the LPS XZ plane through the origin, facing anterior (-Y): a flat
-// target for the noise statistics, posed like a face (frontal = fronto-parallel).
+/// A 600 x 600 mm square in the LPS XZ plane through the origin, facing anterior (-Y): a flat
+/// target for the noise statistics, posed like a face (frontal = fronto-parallel).
 Mesh flat_target_mesh(double size_mm = 600.0);
 
-// The CT skin moved as SimulateOptions::skin_offset_mm / skin_deform_mm say (deterministic for
-// the seed); the mesh itself when both are 0.
+/// The CT skin moved as SimulateOptions::skin_offset_mm / skin_deform_mm say (deterministic for
+/// the seed); the mesh itself when both are 0.
 Mesh patient_skin(const Mesh& ct_skin, const SimulateOptions& options);
 
-// Another head, for refusal tests and studies: `skin` scaled anisotropically about `centre`
-// (x, y, z factors in LPS) and given Gaussian bumps (height bump_mm, radius bump_radius_mm) along
-// its normals at `bump_centres`. Normals are kept (the changes are smooth).
+/// Another head, for refusal tests and studies: `skin` scaled anisotropically about `centre`
+/// (x, y, z factors in LPS) and given Gaussian bumps (height bump_mm, radius bump_radius_mm) along
+/// its normals at `bump_centres`. Normals are kept (the changes are smooth).
 Mesh warp_head(const Mesh& skin, const Vec3& centre, const Vec3& scale, const std::vector<Vec3>& bump_centres = {}, double bump_mm = 0,
                double bump_radius_mm = 12);
 
-// The noise-free truth every frame of a simulation shares.
+/// The noise-free truth every frame of a simulation shares.
 struct SimulatedScene {
   PinholeCamera camera;
   SimulatedPose pose;
-  Image<float> depth;      // exact camera z (mm) of the first surface per pixel, background included
-  Image<uint8_t> label;    // SceneLabel
-  Image<Vec3f> normal;     // unit normal in the camera frame, toward the camera side of the surface
-  Image<uint8_t> invalid;  // 1 = no depth in any frame: grazing, stereo occlusion shadow, edge halo
+  Image<float> depth;      ///< exact camera z (mm) of the first surface per pixel, background included
+  Image<uint8_t> label;    ///< SceneLabel
+  Image<Vec3f> normal;     ///< unit normal in the camera frame, toward the camera side of the surface
+  Image<uint8_t> invalid;  ///< 1 = no depth in any frame: grazing, stereo occlusion shadow, edge halo
   double background_z_mm = 0;
-  OccluderLayout occluders;  // every occluder parameter used
-  Image<float> noise_gain;   // per-pixel depth noise multiplier (the noise texture)
+  OccluderLayout occluders;  ///< every occluder parameter used
+  Image<float> noise_gain;   ///< per-pixel depth noise multiplier (the noise texture)
 };
 SimulatedScene render_scene(const Mesh& skin, const SimulateOptions& options);
 
-// One frame of `scene`: noisy, quantised depth with dropouts and a noisy colour image.
-// Deterministic for (options.seed, frame).
+/// One frame of `scene`: noisy, quantised depth with dropouts and a noisy colour image.
+/// Deterministic for (options.seed, frame).
 Capture simulate_frame(const SimulatedScene& scene, const SimulateOptions& options, int frame);
 
 struct Simulation {
   SimulatedScene scene;
-  std::vector<Capture> frames;  // options.frames of them
+  std::vector<Capture> frames;  ///< options.frames of them
 };
-// validate + render_scene + simulate_frame for every frame. Throws InputError when the face
-// would leave the view.
+/// validate + render_scene + simulate_frame for every frame. Throws InputError when the face
+/// would leave the view.
 Simulation simulate(const Mesh& skin, const SimulateOptions& options);
 
 }  // namespace facereg

@@ -1,12 +1,12 @@
-// The verdict: is the fine transform the truth, or refuse? A confident wrong transform is the
-// worst output, so every test below must pass, and every threshold is tied to the D415 noise
-// model (docs: the comments beside each number).
-//
-// Noise model (Intel's D415 depth RMS, as in the simulator): sigma_z = z^2 * s / (f * B), with the
-// subpixel accuracy s = 0.08, baseline B = 55 mm and the depth focal length f = 1004.7 px
-// (1280 px at 65 deg HFOV): 0.29 mm at 400 mm, 0.36 mm at 500 mm, 0.71 mm at 700 mm. Each point's
-// expected point-to-plane residual sigma also holds the depth quantisation (unit/sqrt(12)) and a
-// CT model floor (the skin iso-surface on 1 x 1 x 1.5 mm voxels).
+/// The verdict: is the fine transform the truth, or refuse? A confident wrong transform is the
+/// worst output, so every test below must pass, and every threshold is tied to the D415 noise
+/// model (docs: the comments beside each number).
+///
+/// Noise model (Intel's D415 depth RMS, as in the simulator): sigma_z = z^2 * s / (f * B), with the
+/// subpixel accuracy s = 0.08, baseline B = 55 mm and the depth focal length f = 1004.7 px
+/// (1280 px at 65 deg HFOV): 0.29 mm at 400 mm, 0.36 mm at 500 mm, 0.71 mm at 700 mm. Each point's
+/// expected point-to-plane residual sigma also holds the depth quantisation (unit/sqrt(12)) and a
+/// CT model floor (the skin iso-surface on 1 x 1 x 1.5 mm voxels). @file
 #pragma once
 
 #include <string>
@@ -23,133 +23,133 @@ struct NoiseModel {
   double subpixel = 0.08;
   double baseline_mm = 55.0;
   double focal_px = 1004.7;
-  double depth_unit_mm = 1.0;  // capture depth_scale in mm (quantisation step)
-  int frames = 1;              // fused frames (per-pixel median)
-  // CT skin model error: the iso-surface of a 0.96 x 0.96 x 1.5 mm CT places the skin to ~0.1-0.2 mm.
+  double depth_unit_mm = 1.0;  ///< capture depth_scale in mm (quantisation step)
+  int frames = 1;              ///< fused frames (per-pixel median)
+  /// CT skin model error: the iso-surface of a 0.96 x 0.96 x 1.5 mm CT places the skin to ~0.1-0.2 mm.
   double model_sigma_mm = 0.15;
-  // The capture's own sensor noise against the datasheet's (capture/depth_noise.hpp), as used.
-  // The estimate sees sensor noise plus the skin's own relief off a local quadric (model_sigma_mm
-  // below, taken out in quadrature); on datasheet-noise captures it still reads 1.0-1.17, and a
-  // scale that loose lets a stretched head through (docs/verdict.md). So: 1 below
-  // kMinMeasuredScale (the verdict's calibration), the measurement above, at most kMaxScale.
+  /// The capture's own sensor noise against the datasheet's (capture/depth_noise.hpp), as used.
+  /// The estimate sees sensor noise plus the skin's own relief off a local quadric (model_sigma_mm
+  /// below, taken out in quadrature); on datasheet-noise captures it still reads 1.0-1.17, and a
+  /// scale that loose lets a stretched head through (docs/verdict.md). So: 1 below
+  /// kMinMeasuredScale (the verdict's calibration), the measurement above, at most kMaxScale.
   double scale = 1.0;
-  double measured_scale = 0;  // the sensor's estimate before the rules above (0 = none)
+  double measured_scale = 0;  ///< the sensor's estimate before the rules above (0 = none)
   static constexpr double kMinMeasuredScale = 1.25;
   static constexpr double kMaxScale = 3.0;
-  // sigma_z = coefficient * z^2 by the datasheet.
+  /// sigma_z = coefficient * z^2 by the datasheet.
   double datasheet_coefficient() const { return subpixel / (focal_px * baseline_mm); }
-  // Single-frame depth RMS at depth z (mm): the D415 model times the capture's scale.
+  /// Single-frame depth RMS at depth z (mm): the D415 model times the capture's scale.
   double sigma_z_mm(double z_mm) const { return scale * z_mm * z_mm * datasheet_coefficient(); }
-  // Sets scale (and measured_scale) from the coefficient measured on the capture (sigma = c z^2
-  // at its median depth z; a capture fused from `frames` frames as it is); keeps 1 when c <= 0.
+  /// Sets scale (and measured_scale) from the coefficient measured on the capture (sigma = c z^2
+  /// at its median depth z; a capture fused from `frames` frames as it is); keeps 1 when c <= 0.
   void set_measured(double coefficient, double z_mm);
-  // The per-pixel median of `frames` frames keeps this fraction of one frame's noise sigma.
+  /// The per-pixel median of `frames` frames keeps this fraction of one frame's noise sigma.
   double fusion_factor() const;
-  // Expected residual sigma of one (fused) point at depth z: the median of n frames of Gaussian
-  // noise has sigma * sqrt(pi / 2n) ~ 1.25 sigma / sqrt(n); quantisation is not averaged away.
+  /// Expected residual sigma of one (fused) point at depth z: the median of n frames of Gaussian
+  /// noise has sigma * sqrt(pi / 2n) ~ 1.25 sigma / sqrt(n); quantisation is not averaged away.
   double sigma_mm(double z_mm) const;
 };
 
 struct Evidence {
   double median_depth_mm = 0;
-  double expected_sigma_mm = 0;  // NoiseModel::sigma_mm at the median depth
-  size_t face_points = 0;        // camera points in the face region
+  double expected_sigma_mm = 0;  ///< NoiseModel::sigma_mm at the median depth
+  size_t face_points = 0;        ///< camera points in the face region
   size_t correspondences = 0;
   double inlier_fraction = 0;
   double inlier_rmse_mm = 0;
-  double noise_ratio = 0;  // robust residual sigma / expected sigma, per point (1.4826 MAD of r_i / sigma_i)
-  double overlap = 0;      // fraction of the CT face region facing the camera that the capture covers
+  double noise_ratio = 0;  ///< robust residual sigma / expected sigma, per point (1.4826 MAD of r_i / sigma_i)
+  double overlap = 0;      ///< fraction of the CT face region facing the camera that the capture covers
   int landmark_pairs = 0;
-  double landmark_residual_mm = 0;  // median |T_fine ct - cam| over the eye/nose pairs
+  double landmark_residual_mm = 0;  ///< median |T_fine ct - cam| over the eye/nose pairs
   double landmark_residual_max_mm = 0;
   double fine_coarse_rotation_deg = 0;
-  double fine_coarse_translation_mm = 0;  // at the CT face-frame origin
-  // Residual structure: mean residual per face cell (~0.3 interocular wide). A different head
-  // leaves a smooth bias the noise cannot explain; noise averages out within a cell.
+  double fine_coarse_translation_mm = 0;  ///< at the CT face-frame origin
+  /// Residual structure: mean residual per face cell (~0.3 interocular wide). A different head
+  /// leaves a smooth bias the noise cannot explain; noise averages out within a cell.
   struct Cell {
-    int u = 0, v = 0;  // cell index in the CT face frame
+    int u = 0, v = 0;  ///< cell index in the CT face frame
     size_t points = 0;
-    double mean_mm = 0;   // mean residual, each clipped to +-4 sigma_i
-    double sigma_mm = 0;  // RMS of the expected sigma_i
+    double mean_mm = 0;   ///< mean residual, each clipped to +-4 sigma_i
+    double sigma_mm = 0;  ///< RMS of the expected sigma_i
   };
   std::vector<Cell> cell_stats;
-  // Filled by decide(): cells with enough points, those found biased, the worst bias.
+  /// Filled by decide(): cells with enough points, those found biased, the worst bias.
   int cells = 0;
   int biased_cells = 0;
   double max_cell_bias_mm = 0;
-  double max_cell_bias_z = 0;  // |bias| / its standard error
-  double cell_chi2 = 0;        // mean over the cells of (bias / its standard error)^2: ~1 or less for noise
-  double tre_spread_mm = 0;    // jackknife standard error of positions inside the head (stability.hpp)
+  double max_cell_bias_z = 0;  ///< |bias| / its standard error
+  double cell_chi2 = 0;        ///< mean over the cells of (bias / its standard error)^2: ~1 or less for noise
+  double tre_spread_mm = 0;    ///< jackknife standard error of positions inside the head (stability.hpp)
   bool fine_converged = false;
   std::string fine_convergence;
 };
 
 struct VerdictThresholds {
-  size_t min_face_points = 1000;      // below this the fit rests on too small a patch
-  double min_inlier_fraction = 0.70;  // inlier: |r| <= 3 sigma_i; a genuine capture loses < 10 %
-  // Robust residual sigma against the noise model: 1 for a genuine capture (the model bounds
-  // the sensor's RMS from above: 0.84-0.98 measured on the simulated pose set). The MAD estimate
-  // over >= 100 independent noise patches has a relative SE <= 0.12; 1.5 is > 4 SE above 1.
+  size_t min_face_points = 1000;      ///< below this the fit rests on too small a patch
+  double min_inlier_fraction = 0.70;  ///< inlier: |r| <= 3 sigma_i; a genuine capture loses < 10 %
+  /// Robust residual sigma against the noise model: 1 for a genuine capture (the model bounds
+  /// the sensor's RMS from above: 0.84-0.98 measured on the simulated pose set). The MAD estimate
+  /// over >= 100 independent noise patches has a relative SE <= 0.12; 1.5 is > 4 SE above 1.
   double max_noise_ratio = 1.5;
-  double min_overlap = 0.5;  // genuine: 0.87-0.98 (self-occlusion at 30 deg yaw not modelled)
-  // Gross-failure guards only. The CT and camera dlib landmarks disagree by 4-15 mm (median over
-  // the pairs) at the TRUE pose -- a modality gap between the normal-angle CT picture and the
-  // colour photo, not noise -- and the coarse pose is off by up to 26 deg while fine still
-  // lands within 0.3 mm (measured on the simulated pose set). These limits (~1.6 x the worst
-  // genuine values) only catch a fine pose that contradicts the landmarks outright; the
-  // surface tests above and below are what vouch for a transform.
+  double min_overlap = 0.5;  ///< genuine: 0.87-0.98 (self-occlusion at 30 deg yaw not modelled)
+  /// Gross-failure guards only. The CT and camera dlib landmarks disagree by 4-15 mm (median over
+  /// the pairs) at the TRUE pose -- a modality gap between the normal-angle CT picture and the
+  /// colour photo, not noise -- and the coarse pose is off by up to 26 deg while fine still
+  /// lands within 0.3 mm (measured on the simulated pose set). These limits (~1.6 x the worst
+  /// genuine values) only catch a fine pose that contradicts the landmarks outright; the
+  /// surface tests above and below are what vouch for a transform.
   double max_landmark_residual_mm = 25.0;
   double max_fine_coarse_rotation_deg = 40.0;
   double max_fine_coarse_translation_mm = 40.0;
-  // Cell bias: |mean residual| must exceed both the noise (bias_z standard errors; the standard
-  // error counts one independent sample per noise-correlation patch of `correlation_px` pixels)
-  // and an absolute floor of 2 x the CT model sigma, to count. One biased cell is a refusal.
+  /// Cell bias: |mean residual| must exceed both the noise (bias_z standard errors; the standard
+  /// error counts one independent sample per noise-correlation patch of `correlation_px` pixels)
+  /// and an absolute floor of 2 x the CT model sigma, to count. One biased cell is a refusal.
   double bias_z = 5.0;
   double bias_floor_mm = 0.3;
-  double correlation_px = 25.0;  // ~5 x 5 px stereo matching window
+  double correlation_px = 25.0;  ///< ~5 x 5 px stereo matching window
   size_t min_cell_points = 40;
   int max_biased_cells = 0;
-  // Many cells each a little off (a deformed or different face the rigid fit spreads its misfit
-  // over) can stay under the one-cell test: the mean squared bias z over all cells catches them.
-  // Genuine captures score 0.35-0.88 (the standard error above is conservative); skin moved by a
-  // 0.5 mm RMS field scores 1.8-6.9 and its TRE reaches 1.1-2.5 mm (docs/verdict.md).
+  /// Many cells each a little off (a deformed or different face the rigid fit spreads its misfit
+  /// over) can stay under the one-cell test: the mean squared bias z over all cells catches them.
+  /// Genuine captures score 0.35-0.88 (the standard error above is conservative); skin moved by a
+  /// 0.5 mm RMS field scores 1.8-6.9 and its TRE reaches 1.1-2.5 mm (docs/verdict.md).
   double max_cell_chi2 = 1.3;
-  // A cell cannot know its bias better than the CT skin is known (model_sigma_mm): the standard
-  // error in that mean has this floor (real cells: >= 0.15 mm, so it only guards huge cells).
+  /// A cell cannot know its bias better than the CT skin is known (model_sigma_mm): the standard
+  /// error in that mean has this floor (real cells: >= 0.15 mm, so it only guards huge cells).
   double cell_chi2_se_floor_mm = 0.1;
-  // Jackknife standard error of the positions inside the head (stability.hpp): genuine captures
-  // 0.10-0.86 mm; different heads 2.7-7.3 mm.
+  /// Jackknife standard error of the positions inside the head (stability.hpp): genuine captures
+  /// 0.10-0.86 mm; different heads 2.7-7.3 mm.
   double max_tre_spread_mm = 1.5;
 };
 
 struct Verdict {
   bool ok = false;
-  std::string reason;  // why not (empty when ok)
-  std::string rule;    // the test that refused: "face_points", "converged", "fine_vs_coarse", "inliers", "noise_ratio",
-                       // "biased_cells", "cell_chi2", "tre_spread", "overlap", "landmarks"; empty when ok
+  std::string reason;  ///< why not (empty when ok)
+  std::string rule;    ///< the test that refused: "face_points", "converged", "fine_vs_coarse", "inliers", "noise_ratio",
+                       ///< "biased_cells", "cell_chi2", "tre_spread", "overlap", "landmarks"; empty when ok
 };
 
-// Camera face points are in the camera frame; the fine result's match/residual refer to them.
-// Overlap: the CT face-region points that face the camera (within 70 deg of the line of sight:
-// beyond that the D415 returns no depth) and project into the image, covered when a camera point
-// lies within 3 pixel footprints. Self-occlusion (the nose at 30 deg yaw) is not modelled, so a
-// genuine turned capture scores a little below 1.
+/// Camera face points are in the camera frame; the fine result's match/residual refer to them.
+/// Overlap: the CT face-region points that face the camera (within 70 deg of the line of sight:
+/// beyond that the D415 returns no depth) and project into the image, covered when a camera point
+/// lies within 3 pixel footprints. Self-occlusion (the nose at 30 deg yaw) is not modelled, so a
+/// genuine turned capture scores a little below 1.
 Evidence gather_evidence(const FineTarget& target, const FaceRegion& ct_region, const std::vector<Vec3>& camera_face_points,
                          const FineResult& fine, const CoarseResult& coarse, const Landmarks3D& ct_landmarks,
                          const Landmarks3D& camera_landmarks, const NoiseModel& noise, const PinholeCamera& camera);
 
-// Fills the cell summary of `evidence` (cells, biased_cells, max_cell_bias_*) and decides.
+/// Fills the cell summary of `evidence` (cells, biased_cells, max_cell_bias_*) and decides.
 Verdict decide(Evidence& evidence, const VerdictThresholds& thresholds = {});
 
-// Every verdict rule as a row (the report's table), in the order decide() tests them: what it
-// measures, the value, the limit, and whether it passes. `evidence` as decide() left it (cells
-// filled). decide() refuses on the first row that fails.
+/// Every verdict rule as a row (the report's table), in the order decide() tests them: what it
+/// measures, the value, the limit, and whether it passes. `evidence` as decide() left it (cells
+/// filled). decide() refuses on the first row that fails.
 struct RuleCheck {
-  std::string rule;  // Verdict::rule's name
-  std::string what;  // in words
+  std::string rule;  ///< Verdict::rule's name
+  std::string what;  ///< in words
   double value = 0;
   double threshold = 0;
-  std::string comparison;  // ">=" or "<=": value must be ... threshold to pass
+  std::string comparison;  ///< ">=" or "<=": value must be ... threshold to pass
   bool pass = false;
 };
 std::vector<RuleCheck> verdict_checks(const Evidence& evidence, const VerdictThresholds& thresholds = {});
