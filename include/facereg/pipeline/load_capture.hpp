@@ -1,5 +1,5 @@
-// "A capture path" as every command takes it: a capture folder (Open3D layout) or a RealSense
-// .bag, one frame or N consecutive frames fused (fuse_frames). The one place that decides.
+/// "A capture path" as every command takes it: a capture folder (Open3D layout) or a RealSense
+/// .bag, one frame or N consecutive frames fused (fuse_frames). The one place that decides. @file
 #pragma once
 
 #include <memory>
@@ -11,20 +11,20 @@ namespace facereg {
 
 class BagReader;
 
-// The frames of a capture path, read one at a time (a bag stays open; nothing is preloaded).
-// Throws InputError naming the path when it is unreadable.
+/// The frames of a capture path, read one at a time (a bag stays open; nothing is preloaded).
+/// Throws InputError naming the path when it is unreadable.
 class CaptureFrames {
  public:
-  // `folder_fps`: a capture folder has no time stamps; frame f is at f / folder_fps.
+  /// `folder_fps`: a capture folder has no time stamps; frame f is at f / folder_fps.
   explicit CaptureFrames(const std::string& path, double folder_fps = 30.0);
   ~CaptureFrames();
   CaptureFrames(const CaptureFrames&) = delete;
   CaptureFrames& operator=(const CaptureFrames&) = delete;
 
-  const std::string& kind() const { return kind_; }  // "folder" or "bag"
-  int frames() const { return frames_; }             // depth frames
-  Capture read(int frame) const;                     // 0-based
-  double stamp_s(int frame) const;                   // the bag's depth header stamp, or frame / folder_fps
+  const std::string& kind() const { return kind_; }  ///< "folder" or "bag"
+  int frames() const { return frames_; }             ///< depth frames
+  Capture read(int frame) const;                     ///< 0-based
+  double stamp_s(int frame) const;                   ///< the bag's depth header stamp, or frame / folder_fps
 
  private:
   std::string path_, kind_;
@@ -34,15 +34,15 @@ class CaptureFrames {
 };
 
 struct LoadedCapture {
-  Capture capture;           // the frame, or the fused frames
-  std::string kind;          // "folder" or "bag"
-  int first_frame = 0;       // 0-based
-  int frames_fused = 1;      // frames behind `capture`
-  int frames_available = 0;  // depth frames in the folder / bag
+  Capture capture;           ///< the frame, or the fused frames
+  std::string kind;          ///< "folder" or "bag"
+  int first_frame = 0;       ///< 0-based
+  int frames_fused = 1;      ///< frames behind `capture`
+  int frames_available = 0;  ///< depth frames in the folder / bag
 };
 
-// frames == 0: frame `frame` alone; frames > 0: frames first..first+frames-1 fused, where
-// first = `frame`. Throws InputError naming the path when it holds too few frames or is unreadable.
+/// frames == 0: frame `frame` alone; frames > 0: frames first..first+frames-1 fused, where
+/// first = `frame`. Throws InputError naming the path when it holds too few frames or is unreadable.
 LoadedCapture load_capture(const std::string& path, int frame = 0, int frames = 0);
 
 }  // namespace facereg
