@@ -18,6 +18,7 @@
 #include "facereg/skin/skin.hpp"
 #include "facereg/volume/read_volume.hpp"
 #include "navigation_outputs.hpp"
+#include "rigid_json.hpp"
 
 namespace facereg::cli {
 
@@ -35,13 +36,6 @@ struct RegisterArgs {
 };
 
 nlohmann::json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
-
-nlohmann::json rigid_json(const Rigid& t) {
-  nlohmann::json rows = nlohmann::json::array();
-  const Mat4 m = t.matrix();
-  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
-  return rows;
-}
 
 nlohmann::json registration_json(const Registration& r, const CtModel& model, const RegisterArgs& a, const LoadedCapture& loaded) {
   nlohmann::json j;
