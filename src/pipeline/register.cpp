@@ -115,11 +115,17 @@ CtModel load_ct_model(const std::string& dir, const CtModelOptions& o) {
   return m;
 }
 
-FaceCrop crop_face(const CtModel& model, const std::vector<Vec3>& points, const Rigid& ct_to_camera, size_t max_points) {
+FaceCrop crop_face(const CtModel& model, const std::vector<Vec3>& points, const Rigid& ct_to_camera, size_t max_points,
+                   const std::function<bool(const Vec3&)>& left_out) {
   const Rigid cam_to_ct = ct_to_camera.inverse();
   FaceCrop crop;
-  for (const Vec3& p : points)
-    if (model.region.contains(cam_to_ct * p)) crop.points.push_back(p);
+  for (const Vec3& p : points) {
+    if (!model.region.contains(cam_to_ct * p)) continue;
+    if (left_out && left_out(p))
+      ++crop.left_out;
+    else
+      crop.points.push_back(p);
+  }
   crop.pixels = crop.points.size();
   crop.points = evenly_spaced(crop.points, max_points);
   std::vector<double> z;
@@ -166,8 +172,6 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
   // colour of the forehead the coarse pose points at (skin_colour.hpp). Decided from the colour
   // alone, before fine: nothing that merely misfits the CT is left out.
   auto t = Clock::now();
-  // Tape, pads and drapes lie on the skin (find_occluders cannot see them): left out by their
-  // colour against this capture's forehead, decided before the fit (capture/skin_colour.hpp).
   const Rigid cam_to_ct0 = reg.coarse.ct_to_camera.inverse();
   const FaceRegion forehead = forehead_region(model.region.frame);
   auto pixel = [&](const Vec3& p) -> Eigen::Vector2i { return cap.camera.project(p).array().round().cast<int>(); };
@@ -176,18 +180,11 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
     if (forehead.contains(cam_to_ct0 * p)) reference.push_back(pixel(p));
   reg.skin_colour = learn_skin_colour(cap, reference, o.skin_colour);
   const Image<uint8_t> not_skin = find_not_skin(cap, reg.skin_colour, o.skin_colour);
-  std::vector<Vec3> skin_points;
-  skin_points.reserve(points.size());
-  reg.not_skin_pixels = 0;
-  for (const Vec3& p : points) {
+  const FaceCrop crop = crop_face(model, points, reg.coarse.ct_to_camera, o.max_face_points, [&](const Vec3& p) {
     const Eigen::Vector2i px = pixel(p);
-    if (not_skin.contains(px.x(), px.y()) && not_skin(px.x(), px.y())) {
-      if (model.region.contains(cam_to_ct0 * p)) ++reg.not_skin_pixels;
-      continue;
-    }
-    skin_points.push_back(p);
-  }
-  const FaceCrop crop = crop_face(model, skin_points, reg.coarse.ct_to_camera, o.max_face_points);
+    return not_skin.contains(px.x(), px.y()) && not_skin(px.x(), px.y());
+  });
+  reg.not_skin_pixels = crop.left_out;
   const std::vector<Vec3>& face = reg.face_points = crop.points;
   const size_t face_pixels = crop.pixels;
   const double median_z = crop.median_z_mm;

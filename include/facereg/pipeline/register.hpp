@@ -2,6 +2,7 @@
 /// capture -> camera landmarks -> coarse (landmarks) -> face crop -> fine (ICP) -> verdict. @file
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -62,10 +63,13 @@ CtModel load_ct_model(const std::string& ct_face_dir, const CtModelOptions& opti
 /// their order (fine-stage time), and their median depth (the noise model's z).
 struct FaceCrop {
   std::vector<Vec3> points;  ///< subsampled to max_points
-  size_t pixels = 0;         ///< face pixels before the subsampling
+  size_t pixels = 0;         ///< face pixels kept, before the subsampling
+  size_t left_out = 0;       ///< face pixels `left_out` took away
   double median_z_mm = 0;
 };
-FaceCrop crop_face(const CtModel& model, const std::vector<Vec3>& points, const Rigid& ct_to_camera, size_t max_points);
+/// `left_out` (optional): a face point for which it returns true is not kept, only counted.
+FaceCrop crop_face(const CtModel& model, const std::vector<Vec3>& points, const Rigid& ct_to_camera, size_t max_points,
+                   const std::function<bool(const Vec3&)>& left_out = {});
 
 /// Per-pixel median of the valid depths of `frames` (same camera); a pixel valid in fewer than
 /// half the frames is dropped (flicker at edges). Colour from the first frame.
