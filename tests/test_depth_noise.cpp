@@ -107,6 +107,42 @@ TEST(DepthNoise, MeasuresTheNoiseCorrelationWidth) {
   }
 }
 
+// Issue 8 (session 8): on intubated, taped 7 px captures the windows on the tube, the hose and
+// across the tape's edges hold shape a quadric does not follow; weighed by their variance they
+// dominated the pooled residual ACF, which falls off faster there than the noise's: 0.5-0.75 x the
+// simulated width, read as a narrower unit (genuine captures refused by cell_chi2). Read on the
+// windows whose variance is within correlation_max_variance_ratio of the median, the width stays
+// within the tolerance of the simulated 7 px, so the assumed width is used. Poses and seeds are
+// not the envelope captures the diagnosis was made on.
+TEST(DepthNoise, TapedIntubatedCapturesReadTheSevenPixelWidth) {
+  struct Case {
+    test::Dress dress;
+    TubeSide side;
+  };
+  const Case cases[] = {
+      {{30, -10, 0, 540, 1, DrapeEdge::kNone, true, true}, TubeSide::kChest},
+      {{-20, -20, 0, 560, 1, DrapeEdge::kNone, true, true}, TubeSide::kLeft},
+      {{-50, -25, 20, 540, 1, DrapeEdge::kNone, true, false}, TubeSide::kLeft},
+      {{-10, -5, 20, 640, 1, DrapeEdge::kChin, true, true}, TubeSide::kChest},
+      {{15, 10, -20, 500, 2, DrapeEdge::kNone, true, true}, TubeSide::kRight},
+  };
+  uint64_t seed = 4600;
+  for (const Case& c : cases) {
+    SimulateOptions o = test::dressed(c.dress, ++seed);
+    o.tube_side = c.side;
+    const Capture cap = simulate(sample_skin(), o).frames[0];
+    const DepthNoiseEstimate e = estimate_depth_noise(cap);
+    const double truth = o.stereo_window_px / 2.355 * cap.camera.fx / o.depth_focal_px;
+    const double scale = e.coefficient / NoiseModel{}.datasheet_coefficient();
+    std::printf("%s tube %s: correlation %.2f px (simulated %.2f, %d windows), used %.2f, noise %.3fx\n", test::describe(c.dress).c_str(),
+                to_string(c.side), e.correlation_sigma_px, truth, e.correlation_windows, e.used_correlation_sigma_px, scale);
+    ASSERT_TRUE(e.ok);
+    EXPECT_NEAR(e.correlation_sigma_px / truth, 1.0, 0.2) << test::describe(c.dress);
+    EXPECT_DOUBLE_EQ(e.used_correlation_sigma_px, e.assumed_correlation_sigma_px) << test::describe(c.dress);
+    EXPECT_NEAR(scale / c.dress.noise, 1.0, 0.25) << test::describe(c.dress);
+  }
+}
+
 TEST(DepthNoise, NoiseModelTakesTheMeasuredScaleBeyondItsBiasAndCapped) {
   NoiseModel m;
   m.model_sigma_mm = 0;  // no skin relief to take out: the scale is the coefficient's ratio

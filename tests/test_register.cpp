@@ -279,17 +279,17 @@ TEST(Register, IntubatedCapturesRegister) {
 // max TRE < 1 mm, at the D415 noise and at twice it (two 2x ones: no longer refused by a
 // noisy_search guard, the misfit-scaled `precision` rule judges them, docs/verdict.md). The 550 mm
 // 2x one without a tube, pinned down less (1.52 mm when written), may be refused but if accepted
-// stays under the verdict's 2 mm. The yaw -60 one with the tube to its left (0.61 mm) is refused
-// since session 7 by `cell_chi2` (1.38): the tube's edges make the capture's noise correlation read
-// narrow, and a narrow reading is trusted where it makes the cells stricter (docs/verdict.md, "The
-// noise correlation"): the known cost of the measurement, kept here as may-refuse. (Far-turned different
-// heads: FarTurnedHeadsRegisterBySurfaceSearch; misfit at 2x: NoisyMisfitOnTheSearchPathIsRefused.)
+// stays under the verdict's 2 mm. The yaw -60 one with the tube to its left (0.61 mm) was refused
+// in session 7 by `cell_chi2` (1.38, limit 1.3): the windows on the tube read its noise correlation
+// narrow; read on the windows of noise alone (session 8, depth_noise.hpp) it registers with cell
+// chi2 0.59, so it must again. (Far-turned different heads: FarTurnedHeadsRegisterBySurfaceSearch;
+// misfit at 2x: NoisyMisfitOnTheSearchPathIsRefused.)
 TEST(Register, FarTurnedIntubatedAndNoisyFacesOnTheSearchPath) {
   const auto& s = shared();
   const auto& ct = test::prepared_ct();
   const NoisyCase cases[] = {
-      {{55, 0, 500, 0.001, true}, 1, TubeSide::kChest, true, 1.0},   {{-50, -10, 450, 0.001, true}, 2, TubeSide::kChest, true, 1.0},
-      {{-60, 10, 550, 0.001, true}, 1, TubeSide::kLeft, false, 1.0}, {{50, 0, 550, 0.001, false}, 2, TubeSide::kChest, false, 2.0},
+      {{55, 0, 500, 0.001, true}, 1, TubeSide::kChest, true, 1.0},  {{-50, -10, 450, 0.001, true}, 2, TubeSide::kChest, true, 1.0},
+      {{-60, 10, 550, 0.001, true}, 1, TubeSide::kLeft, true, 1.0}, {{50, 0, 550, 0.001, false}, 2, TubeSide::kChest, false, 2.0},
       {{55, 0, 500, 0.001, true}, 2, TubeSide::kChest, true, 1.0},
   };
   for (const NoisyCase& c : cases) {

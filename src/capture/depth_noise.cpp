@@ -13,6 +13,9 @@
 // columns, normalised by their variance (quantisation out), against what a quadric leaves of
 // Gaussian-correlated noise of width s, diag / lag sums of (I - H) C(s) (I - H) over a full
 // window; s is the width whose prediction fits the measured three best.
+//
+// Both are read on the windows of noise alone (Inlier): a window whose noise variance is far beyond
+// the median window's holds a tube, a hose or a tape strip's edge, not noise.
 #include "facereg/capture/depth_noise.hpp"
 
 #include <Eigen/Dense>
@@ -171,12 +174,51 @@ double robust_sigma(const std::vector<double>& r) {
 struct Window {
   double variance, grazing, z;
 };
+// A window's lag-k residual products (k = 0..kLags) in units of the variance the noise model
+// expects there (its depth and incidence): the same for every window of pure noise.
+struct Lags {
+  double lag0;
+  Acf lag;
+};
 struct Scan {
   std::vector<Window> windows;
-  Acf lag_sum{};  // pooled lag-k residual products
-  double lag0_sum = 0;
-  int lag_windows = 0;
+  std::vector<Lags> lags;  // the windows with enough noise above the quantisation to read it
 };
+
+// Whether a window's noise, in the model's units (noise variance over grazing^2 z^4), lies within
+// `max_ratio` of the median window's. Beyond it a window holds a step or a shape no quadric follows
+// -- the tube, the hose, a tape strip's edge, the nose's ridge: its excess is shape, not noise. Such
+// windows are a minority the median of the noise tolerates, but not when a tube and tape cover a
+// third of the head (the median then reads the 65th-80th percentile of the skin's); and they
+// dominated the pooled ACF, whose sums weigh each window by its variance, with residuals falling off
+// faster than the noise's (session 8: tube + tape captures read 0.50-0.77 x the 7 px width, 0.95-0.99 x
+// without those windows; docs/verdict.md).
+struct Inlier {
+  double limit;
+  Inlier(std::vector<double> normalised, double max_ratio) : limit(max_ratio * median(normalised)) {}
+  bool operator()(double normalised) const { return normalised <= limit; }
+};
+
+// The pooled residual ACF over the inlier windows (ratio of pooled sums: a per-window ratio is
+// biased where a window holds few independent patches). False: fewer than 10 windows.
+bool pooled_acf(const std::vector<Lags>& lags, double max_ratio, Acf& acf, int& windows) {
+  if (lags.size() < 10) return false;
+  std::vector<double> lag0(lags.size());
+  for (size_t i = 0; i < lags.size(); ++i) lag0[i] = lags[i].lag0;
+  const Inlier inlier(lag0, max_ratio);
+  Acf sum{};
+  double sum0 = 0;
+  windows = 0;
+  for (const Lags& l : lags) {
+    if (!inlier(l.lag0)) continue;
+    for (int k = 0; k < kLags; ++k) sum[k] += l.lag[k];
+    sum0 += l.lag0;
+    ++windows;
+  }
+  if (windows < 10 || !(sum0 > 0)) return false;
+  for (int k = 0; k < kLags; ++k) acf[k] = sum[k] / sum0;
+  return true;
+}
 
 Scan scan_windows(const Capture& cap, const DepthNoiseOptions& o, const Image<uint8_t>& use, int half) {
   const PinholeCamera& cam = cap.camera;
@@ -243,12 +285,11 @@ Scan scan_windows(const Capture& cap, const DepthNoiseOptions& o, const Image<ui
     windows.push_back({variance, std::min(1.0 / std::max(cos_inc, 1e-6), o.grazing_cap), z});
 
     // The noise's own share of the residual variance (quantisation is white: lag 0 only), and its
-    // lag products, pooled over windows in units of the variance the noise model expects there:
-    // the ratio of pooled sums is what residual_acf predicts (a per-window ratio is biased where a
-    // window holds few independent patches).
+    // lag products, in units of the variance the noise model expects there (pooled_acf).
     const double noise_variance = ss / inliers - quantisation;
     if (noise_variance <= 0.25 * ss / inliers) continue;  // mostly quantisation: no correlation to read
     const double weight = 1 / (windows.back().grazing * windows.back().grazing * z * z * z * z);
+    Lags lags{weight * noise_variance, {}};
     for (int k = 1; k <= kLags; ++k) {
       double sum = 0;
       int pairs = 0;
@@ -261,10 +302,9 @@ Scan scan_windows(const Capture& cap, const DepthNoiseOptions& o, const Image<ui
             sum += ri * rj;
             ++pairs;
           }
-      if (pairs) scan.lag_sum[k - 1] += weight * sum / pairs;
+      if (pairs) lags.lag[k - 1] = weight * sum / pairs;
     }
-    scan.lag0_sum += weight * noise_variance;
-    ++scan.lag_windows;
+    scan.lags.push_back(lags);
   }
   return scan;
 }
@@ -299,7 +339,19 @@ DepthNoiseEstimate estimate_depth_noise(const Capture& cap, const DepthNoiseOpti
   }
 
   Scan scan = scan_windows(cap, o, use, half);
-  const std::vector<Window>& windows = scan.windows;
+  std::vector<Window>& windows = scan.windows;
+  if (windows.size() < 10) return est;
+  // Noise only (Inlier): the absorbed share divides every window alike, so it is left out here.
+  std::vector<double> normalised(windows.size());
+  for (size_t i = 0; i < windows.size(); ++i) {
+    const Window& win = windows[i];
+    normalised[i] = std::max(0.0, win.variance - quantisation) / (win.grazing * win.grazing * win.z * win.z * win.z * win.z);
+  }
+  const Inlier inlier(normalised, o.max_variance_ratio);
+  size_t kept_windows = 0;
+  for (size_t i = 0; i < windows.size(); ++i)
+    if (inlier(normalised[i])) windows[kept_windows++] = windows[i];
+  windows.resize(kept_windows);
   est.windows = static_cast<int>(windows.size());
   if (est.windows < 10) return est;
 
@@ -310,11 +362,11 @@ DepthNoiseEstimate estimate_depth_noise(const Capture& cap, const DepthNoiseOpti
   // measured in the first windows, whose size the face's relief allows).
   double corr_measured = corr_sigma;
   auto read = [&](const Scan& sc, int hf) {
-    if (sc.lag_windows < 10 || !(sc.lag0_sum > 0)) return false;
     Acf acf;
-    for (int k = 0; k < kLags; ++k) acf[k] = sc.lag_sum[k] / sc.lag0_sum;
+    int n = 0;
+    if (!pooled_acf(sc.lags, o.max_variance_ratio, acf, n)) return false;
     corr_measured = est.correlation_sigma_px = fit_correlation_sigma(hf, acf, 0.3, 6.0, &est.white_share);
-    est.correlation_windows = sc.lag_windows;
+    est.correlation_windows = n;
     return true;
   };
   int read_half = half;

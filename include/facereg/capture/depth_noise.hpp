@@ -25,6 +25,11 @@ struct DepthNoiseOptions {
   /// The measured correlation width replaces the assumed one when it reads beyond this factor of
   /// it either way (7 px captures read 0.83-1.08 x; 4 px ones 0.57-0.63 x, 12 px 1.44-1.53 x).
   double correlation_tolerance = 1.3;
+  /// The noise and its correlation are read on the windows whose noise variance (per z^4 and
+  /// incidence, as the model scales it) is within this factor of the median window's: beyond it a
+  /// window holds an edge or a shape no quadric follows (the tube, the hose, a tape strip's edge),
+  /// whose residuals are no noise and fall off faster than the noise's (docs/verdict.md).
+  double max_variance_ratio = 4.0;
   double window_sigmas = 3.0;     ///< 13 x 13 px at 640 x 480: larger windows see the face's shape (docs/verdict.md)
   double min_valid = 0.9;         ///< fraction of a window's pixels with depth
   double min_inliers = 0.9;       ///< fraction within 3 robust sigma of the fit
@@ -39,7 +44,7 @@ struct DepthNoiseEstimate {
   double coefficient = 0;     ///< sigma_z = coefficient * z^2 (mm^-1), median over windows
   double standard_error = 0;  ///< of the coefficient (1.4826 MAD / sqrt(windows))
   double median_depth_mm = 0;
-  int windows = 0;      ///< usable windows
+  int windows = 0;      ///< usable windows, max_variance_ratio's outliers left out
   double absorbed = 0;  ///< fraction of the correlated noise variance a window's quadric absorbs (at the measured width)
   /// The noise correlation's Gaussian sigma in colour pixels (ACF exp(-d^2 / (4 s^2))), measured
   /// from the residuals' lag 1-3 autocorrelation; 0 when too few windows held enough noise above
