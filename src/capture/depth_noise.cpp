@@ -192,10 +192,22 @@ struct Scan {
 // third of the head (the median then reads the 65th-80th percentile of the skin's); and they
 // dominated the pooled ACF, whose sums weigh each window by its variance, with residuals falling off
 // faster than the noise's (session 8: tube + tape captures read 0.50-0.77 x the 7 px width, 0.95-0.99 x
-// without those windows; docs/verdict.md).
+// without those windows; docs/verdict.md). Where they are half the windows or more (a tube and
+// tape filling the view) the median is theirs; so the reference is the median of the windows kept,
+// to its fixed point: each pass keeps a subset of the last (the limit only falls), a few passes.
 struct Inlier {
   double limit;
-  Inlier(std::vector<double> normalised, double max_ratio) : limit(max_ratio * median(normalised)) {}
+  Inlier(const std::vector<double>& normalised, double max_ratio) : limit(max_ratio * median(normalised)) {
+    std::vector<double> kept;
+    for (size_t kept_before = normalised.size() + 1; kept.size() < kept_before;) {
+      kept_before = kept.empty() ? normalised.size() : kept.size();
+      kept.clear();
+      for (double v : normalised)
+        if (v <= limit) kept.push_back(v);
+      if (kept.empty()) break;
+      limit = max_ratio * median(kept);
+    }
+  }
   bool operator()(double normalised) const { return normalised <= limit; }
 };
 
