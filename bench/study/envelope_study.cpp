@@ -18,9 +18,8 @@
 // --save DIR writes every capture it registers to DIR/capture_I (write_capture, every frame): a slow
 // or failing one can then be re-run, profiled, alone (`facereg register --capture DIR/capture_I`).
 // --only registers just the listed captures of the draw (same captures, same seeds);
-// --diagnose adds, for every capture that reached fine, the max TRE of fine re-run on the same
-// face points from the true pose (is the error in the objective or in where fine started?), the
-// misfit and precision figures, and every refusal's reason, each capture's time per stage; and for every capture two "fit" lines,
+// --diagnose adds, for every capture that reached fine, the search's scores, the misfit and
+// precision figures, and every refusal's reason, each capture's time per stage; and for every capture two "fit" lines,
 // the pipeline's and the oracle's (the same capture registered from the TRUE pose:
 // RegisterOptions::given_pose), each with its max TRE, the verdict's figures and every rule it fails
 // (scripts/ceiling.py tabulates them: the ceiling of a perfect coarse stage, and the gap by reason).
@@ -181,19 +180,12 @@ int run(int argc, char** argv) {
                 r.camera_landmarks.path.empty() ? "-" : r.camera_landmarks.path.c_str(), verdict.c_str(), tre, r.evidence.tre_spread_mm,
                 r.noise.scale, seconds.back());
     if (args.diagnose && has_fine) {
-      std::vector<double> z;
-      for (const Vec3& p : r.face_points) z.push_back(p.z());
-      FineOptions fo = options.fine;
-      fo.noise_sigma_mm = r.noise.sigma_mm(median(z));
-      fo.point_sigma_mm = r.noise.point_sigma_function();
-      const FineResult from_truth = fine_register(model.target, r.face_points, sim.scene.pose.ct_to_camera, fo);
-      const TreStats tt = compute_tre(targets, from_truth.ct_to_camera, sim.scene.pose.ct_to_camera);
-      const TreStats apart = compute_tre(targets, from_truth.ct_to_camera, r.fine.ct_to_camera);
+      // Fine from the TRUE pose is the "fit truth" line below (register_frames with given_pose):
+      // one oracle fit per capture, not two.
       std::printf(
-          "|   | diag: fine from the truth: max TRE %.2f mm (%.2f mm from ours), inliers %zu vs ours %zu; search score %.3f "
-          "runner-up %.3f evidence %.2f/%.2f; inlier frac %.3f noise ratio %.2f chi2 %.2f |\n",
-          tt.max_mm, apart.max_mm, from_truth.inliers, r.fine.inliers, r.search.score, r.search.runner_up_score, r.search.evidence,
-          r.search.runner_up_evidence, r.evidence.inlier_fraction, r.evidence.noise_ratio, r.evidence.cell_chi2);
+          "|   | diag: search score %.3f runner-up %.3f evidence %.2f/%.2f; inliers %zu, inlier frac %.3f noise ratio %.2f chi2 %.2f |\n",
+          r.search.score, r.search.runner_up_score, r.search.evidence, r.search.runner_up_evidence, r.fine.inliers,
+          r.evidence.inlier_fraction, r.evidence.noise_ratio, r.evidence.cell_chi2);
       std::printf(
           "|   | diag: jackknife spread %.3f mm, predicted spread %.3f mm, max TRE %.3f mm; cells %d, max cell z %.2f, misfit factor %.2f "
           "|\n",
@@ -202,6 +194,11 @@ int run(int argc, char** argv) {
       if (r.fine.converged && args.rerun_jackknife) {
         // The verdict's one-step leave-outs against re-running fine without each block, and the
         // four-quadrant re-run jackknife the verdict used before (docs/verdict.md).
+        std::vector<double> z;
+        for (const Vec3& p : r.face_points) z.push_back(p.z());
+        FineOptions fo = options.fine;
+        fo.noise_sigma_mm = r.noise.sigma_mm(median(z));
+        fo.point_sigma_mm = r.noise.point_sigma_function();
         std::printf("|   | diag: jackknife by re-runs (mm):");
         for (const auto& [blocks, label] : {std::pair{4, "4x4"}, {2, "2x2"}}) {
           JackknifeOptions jo;
