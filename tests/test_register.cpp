@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 
 #include "facereg/evaluate/evaluate.hpp"
 #include "facereg/face/ct_face.hpp"
@@ -199,6 +200,21 @@ TEST(Register, FarTurnedHeadsRegisterBySurfaceSearch) {
       const SurfaceSearchResult b = surface_search(s.model.target, s.model.region.frame, pts, two);
       EXPECT_TRUE(a.ct_to_camera.isApprox(b.ct_to_camera, 1e-12));
       EXPECT_EQ(a.score, b.score);
+      // Stopped from the start (a caller that no longer needs it), it proposes nothing.
+      const std::atomic<bool> stop{true};
+      SurfaceSearchOptions stopped;
+      stopped.cancel = &stop;
+      const SurfaceSearchResult d = surface_search(s.model.target, s.model.region.frame, pts, stopped);
+      EXPECT_FALSE(d.ok);
+      EXPECT_EQ(d.reason, "cancelled");
+      // register_capture starts the search beside the depth path's views (the colour frame showed
+      // no face); without the depth path it runs after the colour one alone: the same answer.
+      RegisterOptions colour_only;
+      colour_only.landmarks.depth_fallback = false;
+      const Registration after = register_capture(s.model, sim.frames[0], s.detector, colour_only);
+      EXPECT_TRUE(after.search.ct_to_camera.isApprox(r.search.ct_to_camera, 1e-12));
+      EXPECT_EQ(after.search.score, r.search.score);
+      EXPECT_TRUE(after.fine.ct_to_camera.isApprox(r.fine.ct_to_camera, 1e-12));
       // Every rival far from the best called "close": the forehead and nose decide. On main's
       // target they picked the true pose by a clear margin; with the cheeks in the face region
       // (branch precise: the target reaches 1.2 d + 20 mm below the brows) a rival 20+ deg away

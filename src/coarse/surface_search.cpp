@@ -257,9 +257,11 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
         turns.push_back(h);
       }
   const int workers = o.threads > 0 ? o.threads : default_workers();
+  auto cancelled = [&o] { return o.cancel && o.cancel->load(std::memory_order_relaxed); };
   // The CT skin facing the camera under each turn, its front found as the capture's is (moved to
   // the head's place first: the map works in x / z, y / z).
   for_each_parallel(turns, workers, [&](Hypothesis& h) {
+    if (cancelled()) return;
     std::vector<Vec3> facing;
     facing.reserve(target.size());
     Vec3 centre = Vec3::Zero();
@@ -277,6 +279,10 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
     h.pose.translation() = -(front[0] - shift);  // + a capture front below
     h.score = 0;
   });
+  if (cancelled()) {
+    res.reason = "cancelled";
+    return res;
+  }
   std::vector<Hypothesis> hyps;
   for (const Vec3& anchor : cam_fronts)
     for (const Hypothesis& t : turns) {
@@ -325,10 +331,15 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
     FineOptions ro = icp;
     ro.max_iterations = round.iterations;
     for_each_parallel(hyps, workers, [&](Hypothesis& h) {
+      if (cancelled()) return;
       const FineResult f = fine_register(target, pts, h.pose, ro);
       h.pose = f.ct_to_camera;
       h.score = score_of(f) * seen_share(h.pose, rigid_sample);
     });
+    if (cancelled()) {
+      res.reason = "cancelled";
+      return res;
+    }
     std::stable_sort(hyps.begin(), hyps.end(), by_score);
     hyps.resize(std::min(hyps.size(), std::max<size_t>(1, round.keep)));
   }

@@ -327,7 +327,7 @@ std::optional<Landmarks2D> detect_on_color(const Capture& cap, const FaceDetecto
 }  // namespace
 
 std::optional<CameraLandmarks> find_camera_landmarks(const Capture& cap, const FaceDetector& det, const CameraLandmarkOptions& o,
-                                                     const Image<uint8_t>* skip) {
+                                                     const Image<uint8_t>* skip, const std::function<void()>& colour_missed) {
   // The depth path's mesh and first view are made on another core while dlib reads the colour
   // frame (one core's work): ready when the colour frame shows no face, as on every far-turned or
   // intubated capture, and idle time thrown away when it does. The views' order decides as before.
@@ -342,6 +342,7 @@ std::optional<CameraLandmarks> find_camera_landmarks(const Capture& cap, const F
     if (c.lifted >= 3 || !o.depth_fallback) return c;
   }
   if (!o.depth_fallback) return std::nullopt;
+  if (colour_missed) colour_missed();
   return detect_on_depth(cap, det, o, depth.get());
 }
 

@@ -1,9 +1,11 @@
 #include "facereg/pipeline/register.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <future>
 
 #include "facereg/core/error.hpp"
@@ -246,7 +248,7 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
 // capture's skin colour, learned without a pose from the head's pixels in the skin locus
 // (skin_colour.hpp). No skin colour learned (no colour, or too varied): every point.
 SurfaceSearchResult search_capture(const CtModel& model, const Capture& cap, const std::vector<Vec3>& all, const RegisterOptions& o,
-                                   const NoiseModel& noise) {
+                                   const NoiseModel& noise, const std::atomic<bool>* cancel) {
   auto pixel = [&](const Vec3& p) { return nearest_pixel(cap.camera, p); };
   std::vector<Eigen::Vector2i> head;
   Eigen::AlignedBox2i head_box;
@@ -269,6 +271,7 @@ SurfaceSearchResult search_capture(const CtModel& model, const Capture& cap, con
     if (!marked(apart, pixel(p))) skin.push_back(p);
   SurfaceSearchOptions so = o.search;
   so.noise_sigma_at = [&noise](double z) { return noise.sigma_mm(z); };
+  so.cancel = cancel;
   return surface_search(model.target, model.region.frame, skin, so);
 }
 
@@ -280,7 +283,12 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
   reg.noise.depth_unit_mm = cap.depth_scale * 1000.0;
   reg.noise.frames = std::max(1, o.frames);
   reg.noise.model_sigma_mm = model.model_sigma_mm;
+  // The surface search when started beside the depth path (step 1), and its stop.
+  std::future<SurfaceSearchResult> early_search;
+  std::atomic<bool> search_unneeded{false};
   auto done = [&] {
+    search_unneeded = true;  // not needed (any more): stopped, and its stop counted in the time
+    if (early_search.valid()) early_search.wait();
     reg.timing.total_s = since(t0);
     return reg;
   };
@@ -304,13 +312,17 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
   reg.occluder_pixels = static_cast<size_t>(std::count(occluders.data.begin(), occluders.data.end(), uint8_t{1}));
   reg.timing.occluders_s = since(t);
 
-  // The capture's own depth noise, not the datasheet's, weighs fine and sets the verdict's sigma.
-  if (o.measure_noise) {
+  // The capture's own depth noise, not the datasheet's, weighs fine and sets the verdict's sigma
+  // (and the search's inlier scale). Taken where first needed, so that its measurement overlaps
+  // the landmark detection too, which does not use it.
+  auto settle_noise = [&] {
+    if (!noise.valid()) return;
     reg.noise_estimate = noise.get();
     reg.noise.set_measured(reg.noise_estimate.coefficient, reg.noise_estimate.median_depth_mm,
                            o.frames > 1 && o.frame_noise.ok ? o.frame_noise.coefficient : 0.0);
-  }
+  };
   if (o.given_pose) {
+    settle_noise();
     reg.camera_landmarks.path = "given";
     reg.coarse.ok = true;
     reg.coarse.ct_to_camera = *o.given_pose;
@@ -318,10 +330,36 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
     return done();
   }
 
-  // 1. Camera landmarks.
+  // 1. Camera landmarks. Once the colour frame has shown no face, the surface search (step 2')
+  // starts beside the depth path's views: they rarely find a face where the colour frame did not
+  // (a far-turned or intubated head), and the search fills the cores they leave idle (a view
+  // waiting for the depth mesh, the serial parts of either). Its result does not depend on when
+  // it ran; a search no longer needed (the depth path's pose accepted) is stopped on leaving.
+  double early_search_s = 0;
+  std::function<void()> start_search;
+  if (o.surface_search)
+    start_search = [&] {
+      settle_noise();
+      early_search = std::async(std::launch::async, [&, sigma = reg.noise] {
+        const auto t_search = Clock::now();
+        SurfaceSearchResult s = search_capture(model, cap, points, o, sigma, &search_unneeded);
+        early_search_s = since(t_search);
+        return s;
+      });
+    };
+  // Leaving by an exception too: the search is stopped and joined before what it reads goes.
+  struct JoinOnLeaving {
+    std::atomic<bool>& stop;
+    std::future<SurfaceSearchResult>& search;
+    ~JoinOnLeaving() {
+      stop = true;
+      if (search.valid()) search.wait();
+    }
+  } join_search{search_unneeded, early_search};
   t = Clock::now();
-  const auto lm = find_camera_landmarks(cap, detector, o.landmarks, &occluders);
+  const auto lm = find_camera_landmarks(cap, detector, o.landmarks, &occluders, start_search);
   reg.timing.landmarks_s = since(t);
+  settle_noise();
 
   // 2. Coarse from the landmarks, then crop, fine, verdict.
   std::string first;  // why the landmark route gave no transform
@@ -356,8 +394,13 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
   reg.evidence = Evidence{};
   reg.rule.clear();
   t = Clock::now();
-  reg.search = search_capture(model, cap, points, o, reg.noise);
-  reg.timing.search_s = since(t);
+  if (early_search.valid()) {
+    reg.search = early_search.get();
+    reg.timing.search_s = early_search_s;  // its own time, overlapped with the depth path's
+  } else {
+    reg.search = search_capture(model, cap, points, o, reg.noise, nullptr);
+    reg.timing.search_s = since(t);
+  }
   reg.timing.coarse_s += reg.timing.search_s;
   reg.coarse.ok = reg.search.ok;
   reg.coarse.reason = reg.search.reason;

@@ -14,6 +14,7 @@
 /// the truth, exactly as for a landmark pose. @file
 #pragma once
 
+#include <atomic>
 #include <functional>
 #include <string>
 #include <vector>
@@ -57,6 +58,9 @@ struct SurfaceSearchOptions {
   /// many points of them) that the capture's rays confirm rather than contradict.
   size_t free_space_points = 600;
   int threads = 0;  ///< workers; 0 = std::thread::hardware_concurrency()
+  /// When set, read between hypotheses: once true, the search stops and proposes no pose (a caller
+  /// that started it speculatively and no longer needs it). Never set, the result is the same.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct SurfaceSearchResult {
