@@ -201,14 +201,15 @@ TEST(Register, FarTurnedHeadsRegisterBySurfaceSearch) {
       EXPECT_TRUE(a.ct_to_camera.isApprox(b.ct_to_camera, 1e-12));
       EXPECT_EQ(a.score, b.score);
       // Stopped from the start (a caller that no longer needs it), it proposes nothing.
-      const std::atomic<bool> stop{true};
+      const std::atomic<int> stop{-1};
       SurfaceSearchOptions stopped;
-      stopped.cancel = &stop;
+      stopped.gate = &stop;
       const SurfaceSearchResult d = surface_search(s.model.target, s.model.region.frame, pts, stopped);
       EXPECT_FALSE(d.ok);
       EXPECT_EQ(d.reason, "cancelled");
       // register_capture starts the search beside the depth path's views (the colour frame showed
-      // no face); without the depth path it runs after the colour one alone: the same answer.
+      // no face), on the cores they leave; without the depth path it runs after the colour one
+      // alone, on every core: the same answer.
       RegisterOptions colour_only;
       colour_only.landmarks.depth_fallback = false;
       const Registration after = register_capture(s.model, sim.frames[0], s.detector, colour_only);

@@ -1,10 +1,12 @@
 #include "facereg/coarse/surface_search.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <numeric>
+#include <thread>
 #include <unordered_map>
 
 #include "facereg/core/parallel.hpp"
@@ -257,11 +259,23 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
         turns.push_back(h);
       }
   const int workers = o.threads > 0 ? o.threads : default_workers();
-  auto cancelled = [&o] { return o.cancel && o.cancel->load(std::memory_order_relaxed); };
+  auto cancelled = [&o] { return o.gate && o.gate->load(std::memory_order_relaxed) < 0; };
+  // Before item `index` of a parallel step (for_each_parallel: worker index % workers takes it):
+  // waits while the gate holds that worker; false once the search is stopped.
+  auto may_run = [&](size_t index) {
+    if (!o.gate) return true;
+    const int w = static_cast<int>(index % static_cast<size_t>(workers));
+    for (;;) {
+      const int g = o.gate->load(std::memory_order_relaxed);
+      if (g < 0) return false;
+      if (w < g) return true;
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  };
   // The CT skin facing the camera under each turn, its front found as the capture's is (moved to
   // the head's place first: the map works in x / z, y / z).
   for_each_parallel(turns, workers, [&](Hypothesis& h) {
-    if (cancelled()) return;
+    if (!may_run(static_cast<size_t>(&h - turns.data()))) return;
     std::vector<Vec3> facing;
     facing.reserve(target.size());
     Vec3 centre = Vec3::Zero();
@@ -331,7 +345,7 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
     FineOptions ro = icp;
     ro.max_iterations = round.iterations;
     for_each_parallel(hyps, workers, [&](Hypothesis& h) {
-      if (cancelled()) return;
+      if (!may_run(static_cast<size_t>(&h - hyps.data()))) return;
       const FineResult f = fine_register(target, pts, h.pose, ro);
       h.pose = f.ct_to_camera;
       h.score = score_of(f) * seen_share(h.pose, rigid_sample);

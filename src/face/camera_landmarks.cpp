@@ -249,7 +249,7 @@ DepthStart start_depth(const Capture& cap, const FaceDetector& det, const Camera
 }
 
 std::optional<CameraLandmarks> detect_on_depth(const Capture& cap, const FaceDetector& det, const CameraLandmarkOptions& o,
-                                               const DepthStart& start) {
+                                               const DepthStart& start, const std::function<void(int threads)>& depth_work) {
   if (!start.pictured || o.fallback_views_deg.empty()) return std::nullopt;
   if (start.looked && start.first.found) return lift_depth_landmarks(cap, *start.first.found, start.first.view, start.first.rr, o);
   // The other views are independent: rendered and detected a core's worth at a time, the first
@@ -259,6 +259,7 @@ std::optional<CameraLandmarks> detect_on_depth(const Capture& cap, const FaceDet
     std::vector<DepthView> batch;
     for (size_t i = first; i < std::min(o.fallback_views_deg.size(), first + workers); ++i)
       batch.push_back({o.fallback_views_deg[i], {}, {}, {}});
+    if (depth_work) depth_work(static_cast<int>(batch.size()));
     for_each_parallel(batch, static_cast<int>(batch.size()), [&](DepthView& v) { look(start.mesh, det, o, v); });
     for (const DepthView& v : batch)
       if (v.found) return lift_depth_landmarks(cap, *v.found, v.view, v.rr, o);
@@ -327,7 +328,7 @@ std::optional<Landmarks2D> detect_on_color(const Capture& cap, const FaceDetecto
 }  // namespace
 
 std::optional<CameraLandmarks> find_camera_landmarks(const Capture& cap, const FaceDetector& det, const CameraLandmarkOptions& o,
-                                                     const Image<uint8_t>* skip, const std::function<void()>& colour_missed) {
+                                                     const Image<uint8_t>* skip, const std::function<void(int threads)>& depth_work) {
   // The depth path's mesh and first view are made on another core while dlib reads the colour
   // frame (one core's work): ready when the colour frame shows no face, as on every far-turned or
   // intubated capture, and idle time thrown away when it does. The views' order decides as before.
@@ -342,8 +343,8 @@ std::optional<CameraLandmarks> find_camera_landmarks(const Capture& cap, const F
     if (c.lifted >= 3 || !o.depth_fallback) return c;
   }
   if (!o.depth_fallback) return std::nullopt;
-  if (colour_missed) colour_missed();
-  return detect_on_depth(cap, det, o, depth.get());
+  if (depth_work) depth_work(1);
+  return detect_on_depth(cap, det, o, depth.get(), depth_work);
 }
 
 }  // namespace facereg

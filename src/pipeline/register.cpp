@@ -9,6 +9,7 @@
 #include <future>
 
 #include "facereg/core/error.hpp"
+#include "facereg/core/parallel.hpp"
 #include "facereg/core/select.hpp"
 #include "facereg/face/ct_face.hpp"
 #include "facereg/pipeline/ct_face_json.hpp"
@@ -248,7 +249,7 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
 // capture's skin colour, learned without a pose from the head's pixels in the skin locus
 // (skin_colour.hpp). No skin colour learned (no colour, or too varied): every point.
 SurfaceSearchResult search_capture(const CtModel& model, const Capture& cap, const std::vector<Vec3>& all, const RegisterOptions& o,
-                                   const NoiseModel& noise, const std::atomic<bool>* cancel) {
+                                   const NoiseModel& noise, const std::atomic<int>* gate) {
   auto pixel = [&](const Vec3& p) { return nearest_pixel(cap.camera, p); };
   std::vector<Eigen::Vector2i> head;
   Eigen::AlignedBox2i head_box;
@@ -271,7 +272,7 @@ SurfaceSearchResult search_capture(const CtModel& model, const Capture& cap, con
     if (!marked(apart, pixel(p))) skin.push_back(p);
   SurfaceSearchOptions so = o.search;
   so.noise_sigma_at = [&noise](double z) { return noise.sigma_mm(z); };
-  so.cancel = cancel;
+  so.gate = gate;
   return surface_search(model.target, model.region.frame, skin, so);
 }
 
@@ -283,11 +284,12 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
   reg.noise.depth_unit_mm = cap.depth_scale * 1000.0;
   reg.noise.frames = std::max(1, o.frames);
   reg.noise.model_sigma_mm = model.model_sigma_mm;
-  // The surface search when started beside the depth path (step 1), and its stop.
+  // The surface search when started beside the depth path (step 1); its gate (SurfaceSearchOptions::gate).
   std::future<SurfaceSearchResult> early_search;
-  std::atomic<bool> search_unneeded{false};
+  std::atomic<int> search_gate{0};
+  const int cores = default_workers();
   auto done = [&] {
-    search_unneeded = true;  // not needed (any more): stopped, and its stop counted in the time
+    search_gate = -1;  // not needed (any more): stopped, and its stop counted in the time
     if (early_search.valid()) early_search.wait();
     reg.timing.total_s = since(t0);
     return reg;
@@ -332,34 +334,39 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
 
   // 1. Camera landmarks. Once the colour frame has shown no face, the surface search (step 2')
   // starts beside the depth path's views: they rarely find a face where the colour frame did not
-  // (a far-turned or intubated head), and the search fills the cores they leave idle (a view
-  // waiting for the depth mesh, the serial parts of either). Its result does not depend on when
-  // it ran; a search no longer needed (the depth path's pose accepted) is stopped on leaving.
+  // (a far-turned or intubated head), and the search takes the cores they leave idle (the calling
+  // thread waiting for the depth mesh and first view; the serial parts of either), no more: the
+  // depth path keeps its speed. Its result does not depend on when or on how many cores it ran; a
+  // search no longer needed (the depth path's pose accepted) is stopped on leaving.
   double early_search_s = 0;
-  std::function<void()> start_search;
+  std::function<void(int)> depth_work;
   if (o.surface_search)
-    start_search = [&] {
+    depth_work = [&](int busy) {
+      search_gate = std::max(0, cores - busy);
+      if (early_search.valid()) return;
       settle_noise();
       early_search = std::async(std::launch::async, [&, sigma = reg.noise] {
         const auto t_search = Clock::now();
-        SurfaceSearchResult s = search_capture(model, cap, points, o, sigma, &search_unneeded);
+        SurfaceSearchResult s = search_capture(model, cap, points, o, sigma, &search_gate);
         early_search_s = since(t_search);
         return s;
       });
     };
   // Leaving by an exception too: the search is stopped and joined before what it reads goes.
   struct JoinOnLeaving {
-    std::atomic<bool>& stop;
+    std::atomic<int>& gate;
     std::future<SurfaceSearchResult>& search;
     ~JoinOnLeaving() {
-      stop = true;
+      gate = -1;
       if (search.valid()) search.wait();
     }
-  } join_search{search_unneeded, early_search};
+  } join_search{search_gate, early_search};
   t = Clock::now();
-  const auto lm = find_camera_landmarks(cap, detector, o.landmarks, &occluders, start_search);
+  const auto lm = find_camera_landmarks(cap, detector, o.landmarks, &occluders, depth_work);
   reg.timing.landmarks_s = since(t);
   settle_noise();
+  // The depth path's pose is judged on this thread, the search meanwhile on the other cores.
+  search_gate = std::max(1, lm ? cores - 1 : cores);
 
   // 2. Coarse from the landmarks, then crop, fine, verdict.
   std::string first;  // why the landmark route gave no transform
@@ -395,6 +402,7 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
   reg.rule.clear();
   t = Clock::now();
   if (early_search.valid()) {
+    search_gate = cores;
     reg.search = early_search.get();
     reg.timing.search_s = early_search_s;  // its own time, overlapped with the depth path's
   } else {

@@ -58,9 +58,10 @@ struct SurfaceSearchOptions {
   /// many points of them) that the capture's rays confirm rather than contradict.
   size_t free_space_points = 600;
   int threads = 0;  ///< workers; 0 = std::thread::hardware_concurrency()
-  /// When set, read between hypotheses: once true, the search stops and proposes no pose (a caller
-  /// that started it speculatively and no longer needs it). Never set, the result is the same.
-  const std::atomic<bool>* cancel = nullptr;
+  /// When set, read before each hypothesis, for a caller running the search beside other work:
+  /// < 0 stops the search (no pose proposed), 0 holds every worker, n > 0 lets the first n run
+  /// (the others wait). The result does not depend on it unless it stops the search.
+  const std::atomic<int>* gate = nullptr;
 };
 
 struct SurfaceSearchResult {

@@ -65,12 +65,14 @@ Mesh depth_mesh(const Capture& capture, double max_depth_range_mm = 180.0, const
 bool lift_landmark(const Capture& capture, const Eigen::Vector2d& px, const CameraLandmarkOptions& options, Vec3& out);
 
 /// Empty when neither path finds a face. Pixels marked in `skip` (occluders) are no part of the
-/// head's box nor of the depth surface. `colour_missed`, when set, is called once the colour
-/// frame has shown no usable face and before the depth path's views are read: a caller can start
-/// there, on other threads, the work it will need should the depth path find no face either
-/// (register_capture: the surface search). It is not called when `options.depth_fallback` is off.
+/// head's box nor of the depth surface. `depth_work`, when set, is called on the calling thread
+/// whenever the depth path starts work, with the number of threads it then keeps busy: once the
+/// colour frame has shown no usable face (1: the depth mesh and first view, the calling thread
+/// waiting for them), and before each batch of further views. A caller can meanwhile run, on the
+/// cores left, work it will need should the depth path find no face either (register_capture: the
+/// surface search). Not called when `options.depth_fallback` is off.
 std::optional<CameraLandmarks> find_camera_landmarks(const Capture& capture, const FaceDetector& detector,
                                                      const CameraLandmarkOptions& options = {}, const Image<uint8_t>* skip = nullptr,
-                                                     const std::function<void()>& colour_missed = {});
+                                                     const std::function<void(int threads)>& depth_work = {});
 
 }  // namespace facereg
