@@ -198,6 +198,16 @@ class RayDepth {
 
 }  // namespace
 
+bool wait_for_gate(const std::atomic<int>* gate, int worker) {
+  if (!gate) return true;
+  for (;;) {
+    const int g = gate->load(std::memory_order_relaxed);
+    if (g < 0) return false;
+    if (worker < g) return true;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+}
+
 std::vector<Vec3> head_points(const std::vector<Vec3>& camera_points, double head_depth_mm) {
   const double zmin = FrontMap(camera_points).nearest_z();
   std::vector<Vec3> head;
@@ -213,7 +223,13 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
     res.reason = "no depth points";
     return res;
   }
+  const auto stopped = [&res] {
+    res.reason = "cancelled";
+    return res;
+  };
+  if (!wait_for_gate(o.gate)) return stopped();
   const std::vector<Vec3> head = head_points(camera_points, o.head_depth_mm);
+  if (!wait_for_gate(o.gate)) return stopped();
   if (head.size() < 500) {
     res.reason = "only " + std::to_string(head.size()) + " depth points on the head";
     return res;
@@ -221,6 +237,7 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
   // Where to put each start: the capture's fronts (the face, and whatever broad thing also comes
   // near the camera: a drape over the chest, a shoulder), every one tried.
   const std::vector<Vec3> cam_fronts = FrontMap(head).fronts(std::max<size_t>(1, o.anchors));
+  if (!wait_for_gate(o.gate)) return stopped();
   if (cam_fronts.empty()) {
     res.reason = "no part of the head is wider than a tube";
     return res;
@@ -262,16 +279,7 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
   auto cancelled = [&o] { return o.gate && o.gate->load(std::memory_order_relaxed) < 0; };
   // Before item `index` of a parallel step (for_each_parallel: worker index % workers takes it):
   // waits while the gate holds that worker; false once the search is stopped.
-  auto may_run = [&](size_t index) {
-    if (!o.gate) return true;
-    const int w = static_cast<int>(index % static_cast<size_t>(workers));
-    for (;;) {
-      const int g = o.gate->load(std::memory_order_relaxed);
-      if (g < 0) return false;
-      if (w < g) return true;
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
-    }
-  };
+  auto may_run = [&](size_t index) { return wait_for_gate(o.gate, static_cast<int>(index % static_cast<size_t>(workers))); };
   // The CT skin facing the camera under each turn, its front found as the capture's is (moved to
   // the head's place first: the map works in x / z, y / z).
   for_each_parallel(turns, workers, [&](Hypothesis& h) {

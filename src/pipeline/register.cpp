@@ -253,11 +253,18 @@ SurfaceSearchResult search_capture(const CtModel& model, const Capture& cap, con
   auto pixel = [&](const Vec3& p) { return nearest_pixel(cap.camera, p); };
   std::vector<Eigen::Vector2i> head;
   Eigen::AlignedBox2i head_box;
+  const SurfaceSearchResult stopped{false, "cancelled"};
+  // Gated (surface_search.hpp) step by step when it runs beside the depth path.
+  if (!wait_for_gate(gate)) return stopped;
   for (const Vec3& p : head_points(all, o.search.head_depth_mm)) {
     head.push_back(pixel(p));
     head_box.extend(head.back());
   }
-  const Image<uint8_t> not_skin = find_not_skin(cap, learn_skin_colour_in_locus(cap, head, o.skin_colour), o.skin_colour, &head_box);
+  if (!wait_for_gate(gate)) return stopped;
+  const SkinColour colour = learn_skin_colour_in_locus(cap, head, o.skin_colour);
+  if (!wait_for_gate(gate)) return stopped;
+  const Image<uint8_t> not_skin = find_not_skin(cap, colour, o.skin_colour, &head_box);
+  if (!wait_for_gate(gate)) return stopped;
   // Tape and pads lie on the skin (tape is 12-25 mm wide) and the search's ICP takes them for skin
   // within a millimetre: only what is not skin and lies over 12 mm from skin in the image is left
   // out -- a drape's expanse, not its rim.
@@ -266,6 +273,7 @@ SurfaceSearchResult search_capture(const CtModel& model, const Capture& cap, con
   for (const Vec3& p : all) z.push_back(p.z());
   const int radius_px = z.empty() ? 0 : static_cast<int>(12.0 * cap.camera.fx / median(std::move(z)));
   const Image<uint8_t> apart = apart_from_skin(not_skin, head, radius_px);
+  if (!wait_for_gate(gate)) return stopped;
   std::vector<Vec3> skin;
   skin.reserve(all.size());
   for (const Vec3& p : all)

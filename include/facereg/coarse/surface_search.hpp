@@ -78,6 +78,10 @@ struct SurfaceSearchResult {
   int hypotheses = 0;
 };
 
+/// Waits while `gate` (SurfaceSearchOptions::gate; none: never) holds worker `worker`; false once
+/// it stops the search. For the search's callers to gate their own preparation by, too.
+bool wait_for_gate(const std::atomic<int>* gate, int worker = 0);
+
 /// The capture's head: the points within `head_depth_mm` of its nearest front (the nearest depth
 /// once things narrower than ~35 mm, a tube and its hose, are opened away).
 std::vector<Vec3> head_points(const std::vector<Vec3>& camera_points, double head_depth_mm);
