@@ -1,10 +1,12 @@
 #include "facereg/coarse/surface_search.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <numeric>
+#include <thread>
 #include <unordered_map>
 
 #include "facereg/core/parallel.hpp"
@@ -196,6 +198,16 @@ class RayDepth {
 
 }  // namespace
 
+bool wait_for_gate(const std::atomic<int>* gate, int worker) {
+  if (!gate) return true;
+  for (;;) {
+    const int g = gate->load(std::memory_order_relaxed);
+    if (g < 0) return false;
+    if (worker < g) return true;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+}
+
 std::vector<Vec3> head_points(const std::vector<Vec3>& camera_points, double head_depth_mm) {
   const double zmin = FrontMap(camera_points).nearest_z();
   std::vector<Vec3> head;
@@ -211,7 +223,13 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
     res.reason = "no depth points";
     return res;
   }
+  const auto stopped = [&res] {
+    res.reason = "cancelled";
+    return res;
+  };
+  if (!wait_for_gate(o.gate)) return stopped();
   const std::vector<Vec3> head = head_points(camera_points, o.head_depth_mm);
+  if (!wait_for_gate(o.gate)) return stopped();
   if (head.size() < 500) {
     res.reason = "only " + std::to_string(head.size()) + " depth points on the head";
     return res;
@@ -219,6 +237,7 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
   // Where to put each start: the capture's fronts (the face, and whatever broad thing also comes
   // near the camera: a drape over the chest, a shoulder), every one tried.
   const std::vector<Vec3> cam_fronts = FrontMap(head).fronts(std::max<size_t>(1, o.anchors));
+  if (!wait_for_gate(o.gate)) return stopped();
   if (cam_fronts.empty()) {
     res.reason = "no part of the head is wider than a tube";
     return res;
@@ -257,9 +276,14 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
         turns.push_back(h);
       }
   const int workers = o.threads > 0 ? o.threads : default_workers();
+  auto cancelled = [&o] { return o.gate && o.gate->load(std::memory_order_relaxed) < 0; };
+  // Before item `index` of a parallel step (for_each_parallel: worker index % workers takes it):
+  // waits while the gate holds that worker; false once the search is stopped.
+  auto may_run = [&](size_t index) { return wait_for_gate(o.gate, static_cast<int>(index % static_cast<size_t>(workers))); };
   // The CT skin facing the camera under each turn, its front found as the capture's is (moved to
   // the head's place first: the map works in x / z, y / z).
   for_each_parallel(turns, workers, [&](Hypothesis& h) {
+    if (!may_run(static_cast<size_t>(&h - turns.data()))) return;
     std::vector<Vec3> facing;
     facing.reserve(target.size());
     Vec3 centre = Vec3::Zero();
@@ -277,6 +301,10 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
     h.pose.translation() = -(front[0] - shift);  // + a capture front below
     h.score = 0;
   });
+  if (cancelled()) {
+    res.reason = "cancelled";
+    return res;
+  }
   std::vector<Hypothesis> hyps;
   for (const Vec3& anchor : cam_fronts)
     for (const Hypothesis& t : turns) {
@@ -325,10 +353,15 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
     FineOptions ro = icp;
     ro.max_iterations = round.iterations;
     for_each_parallel(hyps, workers, [&](Hypothesis& h) {
+      if (!may_run(static_cast<size_t>(&h - hyps.data()))) return;
       const FineResult f = fine_register(target, pts, h.pose, ro);
       h.pose = f.ct_to_camera;
       h.score = score_of(f) * seen_share(h.pose, rigid_sample);
     });
+    if (cancelled()) {
+      res.reason = "cancelled";
+      return res;
+    }
     std::stable_sort(hyps.begin(), hyps.end(), by_score);
     hyps.resize(std::min(hyps.size(), std::max<size_t>(1, round.keep)));
   }

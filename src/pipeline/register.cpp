@@ -1,12 +1,15 @@
 #include "facereg/pipeline/register.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <future>
 
 #include "facereg/core/error.hpp"
+#include "facereg/core/parallel.hpp"
 #include "facereg/core/select.hpp"
 #include "facereg/face/ct_face.hpp"
 #include "facereg/pipeline/ct_face_json.hpp"
@@ -246,15 +249,22 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
 // capture's skin colour, learned without a pose from the head's pixels in the skin locus
 // (skin_colour.hpp). No skin colour learned (no colour, or too varied): every point.
 SurfaceSearchResult search_capture(const CtModel& model, const Capture& cap, const std::vector<Vec3>& all, const RegisterOptions& o,
-                                   const NoiseModel& noise) {
+                                   const NoiseModel& noise, const std::atomic<int>* gate) {
   auto pixel = [&](const Vec3& p) { return nearest_pixel(cap.camera, p); };
   std::vector<Eigen::Vector2i> head;
   Eigen::AlignedBox2i head_box;
+  const SurfaceSearchResult stopped{false, "cancelled"};
+  // Gated (surface_search.hpp) step by step when it runs beside the depth path.
+  if (!wait_for_gate(gate)) return stopped;
   for (const Vec3& p : head_points(all, o.search.head_depth_mm)) {
     head.push_back(pixel(p));
     head_box.extend(head.back());
   }
-  const Image<uint8_t> not_skin = find_not_skin(cap, learn_skin_colour_in_locus(cap, head, o.skin_colour), o.skin_colour, &head_box);
+  if (!wait_for_gate(gate)) return stopped;
+  const SkinColour colour = learn_skin_colour_in_locus(cap, head, o.skin_colour);
+  if (!wait_for_gate(gate)) return stopped;
+  const Image<uint8_t> not_skin = find_not_skin(cap, colour, o.skin_colour, &head_box);
+  if (!wait_for_gate(gate)) return stopped;
   // Tape and pads lie on the skin (tape is 12-25 mm wide) and the search's ICP takes them for skin
   // within a millimetre: only what is not skin and lies over 12 mm from skin in the image is left
   // out -- a drape's expanse, not its rim.
@@ -263,12 +273,14 @@ SurfaceSearchResult search_capture(const CtModel& model, const Capture& cap, con
   for (const Vec3& p : all) z.push_back(p.z());
   const int radius_px = z.empty() ? 0 : static_cast<int>(12.0 * cap.camera.fx / median(std::move(z)));
   const Image<uint8_t> apart = apart_from_skin(not_skin, head, radius_px);
+  if (!wait_for_gate(gate)) return stopped;
   std::vector<Vec3> skin;
   skin.reserve(all.size());
   for (const Vec3& p : all)
     if (!marked(apart, pixel(p))) skin.push_back(p);
   SurfaceSearchOptions so = o.search;
   so.noise_sigma_at = [&noise](double z) { return noise.sigma_mm(z); };
+  so.gate = gate;
   return surface_search(model.target, model.region.frame, skin, so);
 }
 
@@ -280,7 +292,13 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
   reg.noise.depth_unit_mm = cap.depth_scale * 1000.0;
   reg.noise.frames = std::max(1, o.frames);
   reg.noise.model_sigma_mm = model.model_sigma_mm;
+  // The surface search when started beside the depth path (step 1); its gate (SurfaceSearchOptions::gate).
+  std::future<SurfaceSearchResult> early_search;
+  std::atomic<int> search_gate{0};
+  const int cores = default_workers();
   auto done = [&] {
+    search_gate = -1;  // not needed (any more): stopped, and its stop counted in the time
+    if (early_search.valid()) early_search.wait();
     reg.timing.total_s = since(t0);
     return reg;
   };
@@ -304,13 +322,17 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
   reg.occluder_pixels = static_cast<size_t>(std::count(occluders.data.begin(), occluders.data.end(), uint8_t{1}));
   reg.timing.occluders_s = since(t);
 
-  // The capture's own depth noise, not the datasheet's, weighs fine and sets the verdict's sigma.
-  if (o.measure_noise) {
+  // The capture's own depth noise, not the datasheet's, weighs fine and sets the verdict's sigma
+  // (and the search's inlier scale). Taken where first needed, so that its measurement overlaps
+  // the landmark detection too, which does not use it.
+  auto settle_noise = [&] {
+    if (!noise.valid()) return;
     reg.noise_estimate = noise.get();
     reg.noise.set_measured(reg.noise_estimate.coefficient, reg.noise_estimate.median_depth_mm,
                            o.frames > 1 && o.frame_noise.ok ? o.frame_noise.coefficient : 0.0);
-  }
+  };
   if (o.given_pose) {
+    settle_noise();
     reg.camera_landmarks.path = "given";
     reg.coarse.ok = true;
     reg.coarse.ct_to_camera = *o.given_pose;
@@ -318,10 +340,41 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
     return done();
   }
 
-  // 1. Camera landmarks.
+  // 1. Camera landmarks. Once the colour frame has shown no face, the surface search (step 2')
+  // starts beside the depth path's views: they rarely find a face where the colour frame did not
+  // (a far-turned or intubated head), and the search takes the cores they leave idle (the calling
+  // thread waiting for the depth mesh and first view; the serial parts of either), no more: the
+  // depth path keeps its speed. Its result does not depend on when or on how many cores it ran; a
+  // search no longer needed (the depth path's pose accepted) is stopped on leaving.
+  double early_search_s = 0;
+  std::function<void(int)> depth_work;
+  if (o.surface_search)
+    depth_work = [&](int busy) {
+      search_gate = std::max(0, cores - busy);
+      if (early_search.valid()) return;
+      settle_noise();
+      early_search = std::async(std::launch::async, [&, sigma = reg.noise] {
+        const auto t_search = Clock::now();
+        SurfaceSearchResult s = search_capture(model, cap, points, o, sigma, &search_gate);
+        early_search_s = since(t_search);
+        return s;
+      });
+    };
+  // Leaving by an exception too: the search is stopped and joined before what it reads goes.
+  struct JoinOnLeaving {
+    std::atomic<int>& gate;
+    std::future<SurfaceSearchResult>& search;
+    ~JoinOnLeaving() {
+      gate = -1;
+      if (search.valid()) search.wait();
+    }
+  } join_search{search_gate, early_search};
   t = Clock::now();
-  const auto lm = find_camera_landmarks(cap, detector, o.landmarks, &occluders);
+  const auto lm = find_camera_landmarks(cap, detector, o.landmarks, &occluders, depth_work);
   reg.timing.landmarks_s = since(t);
+  settle_noise();
+  // The depth path's pose is judged on this thread, the search meanwhile on the other cores.
+  search_gate = std::max(1, lm ? cores - 1 : cores);
 
   // 2. Coarse from the landmarks, then crop, fine, verdict.
   std::string first;  // why the landmark route gave no transform
@@ -356,8 +409,14 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
   reg.evidence = Evidence{};
   reg.rule.clear();
   t = Clock::now();
-  reg.search = search_capture(model, cap, points, o, reg.noise);
-  reg.timing.search_s = since(t);
+  if (early_search.valid()) {
+    search_gate = cores;
+    reg.search = early_search.get();
+    reg.timing.search_s = early_search_s;  // its own time, overlapped with the depth path's
+  } else {
+    reg.search = search_capture(model, cap, points, o, reg.noise, nullptr);
+    reg.timing.search_s = since(t);
+  }
   reg.timing.coarse_s += reg.timing.search_s;
   reg.coarse.ok = reg.search.ok;
   reg.coarse.reason = reg.search.reason;

@@ -14,6 +14,7 @@
 /// the truth, exactly as for a landmark pose. @file
 #pragma once
 
+#include <atomic>
 #include <functional>
 #include <string>
 #include <vector>
@@ -57,6 +58,10 @@ struct SurfaceSearchOptions {
   /// many points of them) that the capture's rays confirm rather than contradict.
   size_t free_space_points = 600;
   int threads = 0;  ///< workers; 0 = std::thread::hardware_concurrency()
+  /// When set, read before each hypothesis, for a caller running the search beside other work:
+  /// < 0 stops the search (no pose proposed), 0 holds every worker, n > 0 lets the first n run
+  /// (the others wait). The result does not depend on it unless it stops the search.
+  const std::atomic<int>* gate = nullptr;
 };
 
 struct SurfaceSearchResult {
@@ -72,6 +77,10 @@ struct SurfaceSearchResult {
   double evidence = 0, runner_up_evidence = 0;
   int hypotheses = 0;
 };
+
+/// Waits while `gate` (SurfaceSearchOptions::gate; none: never) holds worker `worker`; false once
+/// it stops the search. For the search's callers to gate their own preparation by, too.
+bool wait_for_gate(const std::atomic<int>* gate, int worker = 0);
 
 /// The capture's head: the points within `head_depth_mm` of its nearest front (the nearest depth
 /// once things narrower than ~35 mm, a tube and its hose, are opened away).

@@ -4,6 +4,7 @@
 /// side detects on -- from a few virtual views, and detected there. @file
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -64,8 +65,14 @@ Mesh depth_mesh(const Capture& capture, double max_depth_range_mm = 180.0, const
 bool lift_landmark(const Capture& capture, const Eigen::Vector2d& px, const CameraLandmarkOptions& options, Vec3& out);
 
 /// Empty when neither path finds a face. Pixels marked in `skip` (occluders) are no part of the
-/// head's box nor of the depth surface.
+/// head's box nor of the depth surface. `depth_work`, when set, is called on the calling thread
+/// whenever the depth path starts work, with the number of threads it then keeps busy: once the
+/// colour frame has shown no usable face (1: the depth mesh and first view, the calling thread
+/// waiting for them), and before each batch of further views. A caller can meanwhile run, on the
+/// cores left, work it will need should the depth path find no face either (register_capture: the
+/// surface search). Not called when `options.depth_fallback` is off.
 std::optional<CameraLandmarks> find_camera_landmarks(const Capture& capture, const FaceDetector& detector,
-                                                     const CameraLandmarkOptions& options = {}, const Image<uint8_t>* skip = nullptr);
+                                                     const CameraLandmarkOptions& options = {}, const Image<uint8_t>* skip = nullptr,
+                                                     const std::function<void(int threads)>& depth_work = {});
 
 }  // namespace facereg
