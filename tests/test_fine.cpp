@@ -4,9 +4,13 @@
 
 #include <chrono>
 
+#include "facereg/core/select.hpp"
 #include "facereg/evaluate/evaluate.hpp"
 #include "facereg/fine/fine.hpp"
+#include "facereg/pipeline/register.hpp"
+#include "model_fixture.hpp"
 #include "reg_fixture.hpp"
+#include "sim_options.hpp"
 
 namespace facereg {
 namespace {
@@ -54,6 +58,55 @@ TEST(Fine, RecoversKnownPoseUnderD415Noise) {
     EXPECT_TRUE(r.converged);
     EXPECT_LT(tre.max_mm, 0.3);
     EXPECT_GT(r.inlier_fraction, 0.9);
+  }
+}
+
+// Far (660-700 mm) turned intubated faces at twice the D415 noise, the envelope's noisiest kind:
+// near the optimum the matches can cycle between two or three sets (the nearest neighbours of a
+// few dozen points flipping, or one point at the bound's edge going in and out), and fine, which
+// then never met its tolerance, ran out of iterations -- the verdict refused the fit as not
+// converged. 4 of 80 such captures cycled (seeds 8101-8180 over these four turns); three of them,
+// fine from the true pose on the pipeline's own face points: without settling (settle_max_step_se
+// 0, the fine of session 7) not converged; with it converged, within 1 mm of the truth and within
+// about the cycle's own amplitude (0.1 mm at the TRE targets) of where it cycled, and judged by
+// the verdict on its evidence, not by `converged`.
+TEST(Fine, SettlesMatchesThatCycle) {
+  const auto& s = test::sample_model();
+  const auto& ct = test::prepared_ct();
+  struct Cycling {
+    test::Dress dress;
+    uint64_t seed;
+  };
+  for (const Cycling& c :
+       {Cycling{{-25, -15, -20, 690, 2.0}, 8109}, Cycling{{30, 20, 0, 670, 2.0}, 8154}, Cycling{{30, 20, 0, 670, 2.0}, 8170}}) {
+    test::Dress d = c.dress;
+    d.tube = true;
+    const Simulation sim = simulate(ct.skin, test::dressed(d, c.seed));
+    const Rigid& truth = sim.scene.pose.ct_to_camera;
+    RegisterOptions ro;
+    ro.given_pose = truth;
+    const Registration r = register_capture(s.model, sim.frames[0], s.detector, ro);
+    std::vector<double> z;
+    for (const Vec3& p : r.face_points) z.push_back(p.z());
+    FineOptions fo = ro.fine;
+    fo.noise_sigma_mm = r.noise.sigma_mm(median(z));
+    fo.point_sigma_mm = r.noise.point_sigma_function();
+    fo.settle_max_step_se = 0;
+    const FineResult cycling = fine_register(s.model.target, r.face_points, truth, fo);
+    const TreStats tre = compute_tre(ct.tre_targets, r.fine.ct_to_camera, truth);
+    const TreStats moved = compute_tre(ct.tre_targets, r.fine.ct_to_camera, cycling.ct_to_camera);
+    std::printf("%s seed %llu: %d it (%s%s), max TRE %.2f mm (%.3f mm from the cycle), verdict %s; unsettled: %d it (%s)\n",
+                test::describe(d).c_str(), static_cast<unsigned long long>(c.seed), r.fine.iterations, r.fine.convergence.c_str(),
+                r.fine.settled ? ", settled" : "", tre.max_mm, moved.max_mm, r.ok ? "ok" : r.rule.c_str(), cycling.iterations,
+                cycling.convergence.c_str());
+    EXPECT_FALSE(cycling.converged) << c.seed;
+    EXPECT_TRUE(r.fine.converged) << c.seed;
+    EXPECT_TRUE(r.fine.settled) << c.seed;
+    EXPECT_LT(r.fine.iterations, 30) << c.seed;
+    EXPECT_LT(tre.max_mm, 1.0) << c.seed;
+    EXPECT_LT(moved.max_mm, 0.2) << c.seed;
+    EXPECT_NE(r.rule, "converged") << c.seed;
+    EXPECT_GT(r.evidence.tre_spread_mm, 0.0) << c.seed;  // the jackknife ran: it runs on converged fits only
   }
 }
 

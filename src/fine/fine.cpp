@@ -48,6 +48,16 @@ FineResult fine_register(const FineTarget& target, const std::vector<Vec3>& came
   const size_t n_src = camera_points.size();
   std::vector<int> match(n_src, -1);  // of the last full pass
   bool last_pass_full = false;
+  // Near the optimum of a noisy capture the matches can flip between two (or three) sets at every
+  // step -- the nearest neighbours of a few dozen points, or one outlier at the bound's edge going
+  // in and out: the pose then cycles between poses 10-70 um apart and never meets the tolerance
+  // (envelope captures at 2x noise, 640-700 mm, cycled for 30 iterations and were refused as not
+  // converged). A step at the final bound that turns back on the one before (opposite in the
+  // metric of the objective's Hessian) and is shorter than `settle_max_step_se` standard errors of
+  // the pose freezes the matches: Gauss-Newton on one fixed set converges, to that set's optimum,
+  // and the verdict judges that fit like any other. A longer cycle is left to run out.
+  Eigen::Matrix<double, 6, 1> last_xi = Eigen::Matrix<double, 6, 1>::Zero();  // of the last pass at the final bound
+  bool frozen = false;
   int it = 0;
   for (; it < o.max_iterations; ++it) {
     const bool at_final = bound <= o.final_max_distance_mm + 1e-9;
@@ -68,9 +78,11 @@ FineResult fine_register(const FineTarget& target, const std::vector<Vec3>& came
     size_t used = 0;
     for (size_t i = 0; i < n_src; i += stride) {
       const Vec3f q = rf * camera_points[i].cast<float>() + tf;
-      int j = tree.nearest(q, static_cast<float>(bound));
-      if (j >= 0 && !visible(target.normals[j], target.points[j], cam)) j = -1;
-      if (stride == 1) match[i] = j;
+      int j = frozen ? match[i] : tree.nearest(q, static_cast<float>(bound));
+      if (!frozen) {
+        if (j >= 0 && !visible(target.normals[j], target.points[j], cam)) j = -1;
+        if (stride == 1) match[i] = j;
+      }
       if (j < 0) continue;
       const Vec3f& n = target.normals[j];
       const double r = n.dot(q - target.points[j]);
@@ -109,9 +121,16 @@ FineResult fine_register(const FineTarget& target, const std::vector<Vec3>& came
       ++it;
       break;
     }
+    if (at_final && !frozen) {
+      // xi' H xi: the step's squared Mahalanobis length under the noise fine weighs with.
+      const double step_se2 = xi.dot(h * xi);
+      frozen = xi.dot(h * last_xi) < 0 && step_se2 < o.settle_max_step_se * o.settle_max_step_se;
+      last_xi = xi;
+    }
     bound = std::max(o.final_max_distance_mm, bound * o.shrink);
   }
   res.iterations = it;
+  res.settled = frozen && res.converged;
   res.final_max_distance_mm = bound;
 
   // Evidence at the final pose. After convergence the last step moved the points by < 1 um, so

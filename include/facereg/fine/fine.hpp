@@ -48,6 +48,11 @@ struct FineOptions {
   /// has reached its final value.
   double rotation_tolerance_rad = 5e-5;  ///< 5 um at 100 mm from the face
   double translation_tolerance_mm = 5e-3;
+  /// Correspondences cycling between sets at the final bound (a step turning back on the one before)
+  /// are frozen, and fine converges on them, when the step is shorter than this many standard errors
+  /// of the pose (Mahalanobis length under fine's weights, which ignore the noise's correlation: the
+  /// verdict's predicted spread is larger); a longer cycle runs out of iterations. 0: never frozen.
+  double settle_max_step_se = 1.0;
   int min_correspondences = 50;
 };
 
@@ -56,6 +61,8 @@ struct FineResult {
   int iterations = 0;
   bool converged = false;
   std::string convergence;  ///< "converged", "max_iterations", "too_few_correspondences", "degenerate"
+  /// Converged on correspondences frozen after they oscillated (FineOptions::settle_max_step_se).
+  bool settled = false;
   size_t source_points = 0;
   size_t correspondences = 0;  ///< within the final bound, on skin facing the camera
   size_t inliers = 0;          ///< |r| <= inlier_sigmas * noise_sigma_mm
