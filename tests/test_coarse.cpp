@@ -1,9 +1,12 @@
-// Coarse stage: closed-form rigid fit of landmark pairs with outlier rejection.
+// Coarse stage: closed-form rigid fit of landmark pairs with outlier rejection; the head the
+// landmark-free search works on.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "facereg/coarse/coarse.hpp"
+#include "facereg/coarse/surface_search.hpp"
 
 namespace facereg {
 namespace {
@@ -79,6 +82,38 @@ TEST(Coarse, TooFewOrCollinearPairsRefuse) {
   for (int i = 31; i <= 47; ++i) line.valid[i] = false;
   r = coarse_register(line, line, o);
   EXPECT_FALSE(r.ok);
+}
+
+// A camera's view (fx 600, every 2nd pixel of 640 x 480) of a wall at 900 mm, a face-sized dome
+// (140 x 180 mm, 30 mm of relief, its nearest at 450 mm) and, optionally, a 22 mm hose standing
+// straight up at 250 mm in front of it -- the envelope's intubated captures whose hose rises toward
+// the lens. The head is cut 200 mm behind its nearest front: behind the face with or without the
+// hose. (The fronts' cells were sized at the median depth, the wall's, where the hose spans more
+// cells than a 22 mm thing should: it stood as the front, the cut at 450 mm took no face, and
+// the search fitted the CT to the hose and the wall.)
+TEST(SurfaceSearch, HeadIsCutBehindTheFaceNotBehindAHoseInFrontOfIt) {
+  for (const bool hose : {false, true}) {
+    std::vector<Vec3> pts;
+    size_t face = 0;
+    for (int v = 0; v < 480; v += 2)
+      for (int u = 0; u < 640; u += 2) {
+        const Vec3 ray((u - 320) / 600.0, (v - 240) / 600.0, 1.0);
+        double z = 900;
+        const double fx = ray.x() * 450 / 70, fy = ray.y() * 450 / 90;  // the dome's footprint at 450 mm
+        const bool on_face = fx * fx + fy * fy < 1;
+        if (on_face) z = 450 + 30 * (fx * fx + fy * fy);
+        const bool on_hose = hose && std::abs(ray.x() * 250 - 40) < 11 && ray.y() > -0.2;
+        if (on_hose) z = 250;
+        face += on_face && !on_hose;
+        pts.push_back(ray * z);
+      }
+    const std::vector<Vec3> head = head_points(pts, 200);
+    const auto count = [&](double z0, double z1) {
+      return std::count_if(head.begin(), head.end(), [&](const Vec3& p) { return p.z() >= z0 && p.z() <= z1; });
+    };
+    EXPECT_EQ(static_cast<size_t>(count(449, 481)), face) << "hose " << hose;  // all of the face
+    EXPECT_EQ(count(899, 901), 0) << "hose " << hose;                          // none of the wall
+  }
 }
 
 }  // namespace

@@ -22,18 +22,26 @@ constexpr double kDeg = M_PI / 180.0;
 // mask left -- gives way to what is behind it; a face, a cheek, a drape over the chest do not.
 // A front is a local minimum of that map (nearest within kApartCells), nearest first; its
 // centroid is the mean of the points in its window no farther than the map's value there.
+//
+// The cells are kCellMm wide at the median depth, so a thing nearer the camera than most of the
+// capture (a hose rising toward the lens in front of a far face against a far wall) spans more of
+// them than its width: with `own_depth` each cell's window widens to ~kCellMm * (2 kOpenCells + 1)
+// at the cell's own depth (never narrower than at the median), so that a 22 mm hose at 250 mm
+// gives way as it does at the face's depth -- otherwise the head's nearest front is the hose, and
+// the head cut 200 mm behind it can miss the face (envelope captures with the tube to a side).
 class FrontMap {
  public:
   static constexpr double kCellMm = 5.0;
   static constexpr int kOpenCells = 3;
   static constexpr int kApartCells = 15;  // 75 mm: two fronts of one face are not two places
 
-  explicit FrontMap(const std::vector<Vec3>& pts) : pts_(pts) {
+  explicit FrontMap(const std::vector<Vec3>& pts, bool own_depth = false) : pts_(pts) {
     if (pts.empty()) return;
     std::vector<double> z;
     z.reserve(pts.size());
     for (const Vec3& p : pts) z.push_back(p.z());
-    cell_ = kCellMm / std::max(1.0, median(std::move(z)));
+    const double median_z = std::max(1.0, median(std::move(z)));
+    cell_ = kCellMm / median_z;
     // Each point's ray (x / z, y / z), divided once.
     std::vector<Eigen::Vector2d> ray;
     ray.reserve(pts.size());
@@ -57,19 +65,26 @@ class FrontMap {
       cell_of_.push_back(c);
       nearest_[c] = std::min(nearest_[c], pts[i].z());
     }
-    // Separable max filter (rows, then columns).
+    // Separable max filter (rows, then columns), each cell's half-width from its own nearest depth.
+    std::vector<int> reach(nearest_.size(), kOpenCells);
+    if (own_depth)
+      for (size_t c = 0; c < nearest_.size(); ++c)
+        if (std::isfinite(nearest_[c]))
+          reach[c] = std::clamp(static_cast<int>(std::lround(kOpenCells * median_z / nearest_[c])), kOpenCells, 4 * kOpenCells);
     std::vector<double> rows(nearest_.size(), inf);
     opened_.assign(nearest_.size(), inf);
     for (int y = 0; y < h_; ++y)
       for (int x = 0; x < w_; ++x) {
+        const int r = reach[y * w_ + x];
         double m = -inf;
-        for (int dx = -kOpenCells; dx <= kOpenCells; ++dx) m = std::max(m, at(nearest_, x + dx, y));
+        for (int dx = -r; dx <= r; ++dx) m = std::max(m, at(nearest_, x + dx, y));
         rows[y * w_ + x] = m;
       }
     for (int y = 0; y < h_; ++y)
       for (int x = 0; x < w_; ++x) {
+        const int r = reach[y * w_ + x];
         double m = -inf;
-        for (int dy = -kOpenCells; dy <= kOpenCells; ++dy) m = std::max(m, at(rows, x, y + dy));
+        for (int dy = -r; dy <= r; ++dy) m = std::max(m, at(rows, x, y + dy));
         opened_[y * w_ + x] = m;
       }
   }
@@ -197,7 +212,12 @@ class RayDepth {
 }  // namespace
 
 std::vector<Vec3> head_points(const std::vector<Vec3>& camera_points, double head_depth_mm) {
-  const double zmin = FrontMap(camera_points).nearest_z();
+  // The nearest front, unless it is something narrow at its own depth standing well clear in front
+  // of the nearest thing that is broad at its own (a hose rising toward the lens): a face's own
+  // relief, nose to cheeks, is under kClearMm, and there the front stays where it always was.
+  constexpr double kClearMm = 50;
+  const double near = FrontMap(camera_points).nearest_z(), broad = FrontMap(camera_points, true).nearest_z();
+  const double zmin = std::isfinite(broad) && broad > near + kClearMm ? broad : near;
   std::vector<Vec3> head;
   for (const Vec3& p : camera_points)
     if (p.z() < zmin + head_depth_mm) head.push_back(p);
