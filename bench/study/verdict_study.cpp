@@ -5,8 +5,8 @@
 // must accept the genuine rows (at the datasheet noise; at 2x the TRE spread may refuse a few)
 // and never accept a row with max TRE >= 2 mm.
 //
-//   build/bin/facereg_verdict_study [--no-search] [--datasheet-noise] [--occluders] [--noisy-only] [--frames N]
-//                                   [--precision-limit MM] [CT] > study.md
+//   build/bin/facereg_verdict_study [--no-search] [--datasheet-noise] [--occluders] [--occluder-set LIST] [--noisy-only]
+//                                   [--frames N] [--precision-limit MM] [--scales] [CT] > study.md
 //   (CT default: data/sample/ct.nrrd)
 //
 // --no-search: the landmark route alone (no landmark-free surface search after a refusal), so
@@ -17,7 +17,11 @@
 // poses (68 rows: a quicker look at where the measured noise matters most). --frames N: each
 // capture registered from N frames of the still head fused (register_frames), with the
 // simulator's default static noise share. --precision-limit MM: the `precision` rule's limit
-// (VerdictThresholds::max_predicted_spread_mm). The last column names every rule a row's evidence
+// (VerdictThresholds::max_predicted_spread_mm). --occluder-set LIST: like --occluders with only the
+// comma-separated occluders of LIST (tube, tape, pads, chin, nose: the drape to the chin or the nose
+// tip). --scales: instead of the changes above, the genuine head and heads stretched 2-5 % along
+// one LPS axis (x, y, z): the slight wrong shapes the verdict has least power on, more so under
+// occluders (issue 8). The last column names every rule a row's evidence
 // fails (the verdict reports the first): what another limit of one rule would leave to the others.
 #include <algorithm>
 #include <cstdio>
@@ -25,9 +29,11 @@
 #include <string>
 #include <vector>
 
+#include "facereg/core/error.hpp"
 #include "facereg/evaluate/evaluate.hpp"
 #include "facereg/face/ct_face.hpp"
 #include "facereg/pipeline/register.hpp"
+#include "facereg/simulate/occluders.hpp"
 #include "facereg/simulate/simulate.hpp"
 #include "facereg/skin/skin.hpp"
 #include "facereg/volume/read_volume.hpp"
@@ -56,15 +62,50 @@ struct Change {
 };
 
 const char* const kUsage =
-    "usage: facereg_verdict_study [--no-search] [--datasheet-noise] [--occluders] [--noisy-only] [--frames N] [--precision-limit MM] "
-    "[CT]";
+    "usage: facereg_verdict_study [--no-search] [--datasheet-noise] [--occluders] [--occluder-set LIST] [--noisy-only] [--frames N] "
+    "[--precision-limit MM] [--scales] [CT]";
+
+struct OccluderSet {
+  bool tube = false, tape = false, pads = false;
+  DrapeEdge drape = DrapeEdge::kNone;
+};
+
+// " tube tape pads drape" for what the capture holds (the study's pose column).
+std::string occluder_names(const SimulateOptions& so) {
+  std::string n = std::string(so.tube ? " tube" : "") + (so.tape ? " tape" : "") + (so.eye_pads ? " pads" : "");
+  if (so.drape != DrapeEdge::kNone) n += so.drape == DrapeEdge::kChin ? " drape" : " drape to the nose";
+  return n;
+}
+
+// "tube,tape,pads,chin" (any of them; "nose" for a drape to the nose tip).
+OccluderSet parse_occluder_set(const std::string& list) {
+  OccluderSet set;
+  size_t start = 0;
+  while (start <= list.size()) {
+    const size_t end = std::min(list.find(',', start), list.size());
+    const std::string item = list.substr(start, end - start);
+    if (item == "tube")
+      set.tube = true;
+    else if (item == "tape")
+      set.tape = true;
+    else if (item == "pads")
+      set.pads = true;
+    else if (item == "chin" || item == "nose")
+      set.drape = parse_drape_edge(item, "--occluder-set");
+    else
+      throw InputError("--occluder-set: unknown occluder '" + item + "' (tube, tape, pads, chin, nose)");
+    start = end + 1;
+  }
+  return set;
+}
 
 }  // namespace
 
 int run(int argc, char** argv) {
   std::string path = study::sample_ct_path();
   RegisterOptions options;
-  bool occluders = false, noisy_only = false;
+  bool occluders = false, noisy_only = false, scales = false;
+  OccluderSet occluder_set{true, true, true, DrapeEdge::kChin};
   int frames = 1;
   study::parse_arguments(argc, argv, kUsage, path, [&](const std::string& s, int& i) {
     if (study::parse_precision_limit(argc, argv, i, options.verdict)) return true;
@@ -74,6 +115,11 @@ int run(int argc, char** argv) {
       options.measure_noise = false;
     else if (s == "--occluders")
       occluders = true;
+    else if (s == "--occluder-set" && i + 1 < argc) {
+      occluders = true;
+      occluder_set = parse_occluder_set(argv[++i]);
+    } else if (s == "--scales")
+      scales = true;
     else if (s == "--noisy-only")
       noisy_only = true;
     else if (s == "--frames" && i + 1 < argc)
@@ -104,7 +150,7 @@ int run(int argc, char** argv) {
                                               // A noisier sensor (issue 8): twice the datasheet's sigma.
                                               at_pose(0, 0, 500, 0.001, false, 2), at_pose(30, 0, 650, 0.0001, true, 2)};
   const Vec3 one(1, 1, 1);
-  const std::vector<Change> changes = {
+  std::vector<Change> changes = {
       {"none", one, 0, 0, 0, 60, true},
       {"offset +0.5 mm", one, 0, 0.5, 0, 60, true},
       {"offset -0.5 mm", one, 0, -0.5, 0, 60, true},
@@ -123,6 +169,18 @@ int run(int argc, char** argv) {
       {"head x1.03", {1.03, 1, 1}, 0, 0, 0, 60, false},
       {"head z1.05", {1, 1, 1.05}, 0, 0, 0, 60, false},
   };
+  if (scales) {
+    static const char* const kNames[3][4] = {{"head x1.02", "head x1.03", "head x1.04", "head x1.05"},
+                                             {"head y1.02", "head y1.03", "head y1.04", "head y1.05"},
+                                             {"head z1.02", "head z1.03", "head z1.04", "head z1.05"}};
+    changes = {{"none", one, 0, 0, 0, 60, true}};
+    for (int axis = 0; axis < 3; ++axis)
+      for (int k = 0; k < 4; ++k) {
+        Vec3 scale = one;
+        scale[axis] = 1.02 + 0.01 * k;
+        changes.push_back({kNames[axis][k], scale, 0, 0, 0, 60, false});
+      }
+  }
 
   std::printf(
       "| change | pose | seed | path | verdict | TRE mean / max (mm) | noise ratio | max cell z | cells | cell chi2 | TRE spread (mm) | "
@@ -142,8 +200,10 @@ int run(int argc, char** argv) {
         so.skin_deform_mm = c.deform_mm;
         so.skin_deform_wavelength_mm = c.wavelength_mm;
         if (occluders) {
-          so.tube = so.tape = so.eye_pads = true;
-          so.drape = DrapeEdge::kChin;
+          so.tube = occluder_set.tube || so.tube;
+          so.tape = occluder_set.tape;
+          so.eye_pads = occluder_set.pads;
+          so.drape = occluder_set.drape;
         }
         const Simulation sim = simulate(seen, so);
         const Registration r = register_frames(model, sim.frames, detector, options);
@@ -153,7 +213,7 @@ int run(int argc, char** argv) {
         const Evidence& e = r.evidence;
         char pose[96];
         std::snprintf(pose, sizeof pose, "yaw %+.0f pitch %+.0f %.0f mm%s%s", p.yaw_deg, p.pitch_deg, p.distance_mm,
-                      so.tube ? (occluders ? " tube tape pads drape" : " tube") : "", p.noise != 1 ? " noise 2x" : "");
+                      occluder_names(so).c_str(), p.noise != 1 ? " noise 2x" : "");
         char tre[48] = "-";
         if (has_fine) std::snprintf(tre, sizeof tre, "%.2f / %.2f", t.mean_mm, t.max_mm);
         const std::string verdict = r.ok ? "ok" : "refused (" + (r.rule.empty() ? r.stage : r.rule) + ")";

@@ -216,19 +216,16 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
     reg.stability = jackknife_stability(model.target, model.region.frame, face, reg.fine, fo, model.probes);
     const std::vector<double> sigma = point_sigmas(reg.noise, model.target, face, reg.fine);
     // The kept points sharing one noise patch: the patch's pixels (at this camera's focal length
-    // and measured correlation) times the share kept. The measured width is trusted only in the
-    // direction that makes a test stricter: occluder edges (tape, the tube) make it read narrow on
-    // genuine 7 px captures (helper "corr", session 7), and a narrow patch would shrink the
-    // predicted spread and so loosen `precision`. So the spread takes the patch at least as large as
-    // the calibration's, the shape fit (like the cells, verdict.cpp) at most as large.
+    // and measured correlation, trusted only where it makes the test stricter) times the share kept.
     const double base_patch =
         noise_patch_px(o.verdict, cap.camera.fx) * static_cast<double>(face.size()) / static_cast<double>(face_pixels);
     const double scale = reg.evidence.noise_patch_scale;
     reg.stability.predicted_spread_mm =
-        predicted_spread_mm(model.target, face, reg.fine, sigma, base_patch * std::max(1.0, scale), model.probes);
+        predicted_spread_mm(model.target, face, reg.fine, sigma, stricter_patch(base_patch, scale, PatchUse::kPoseSpread), model.probes);
     reg.evidence.tre_spread_mm = reg.stability.tre_spread_mm;
     reg.evidence.predicted_spread_mm = reg.stability.predicted_spread_mm;
-    const ShapeScale shape = shape_scale(model.target, model.region.frame, face, reg.fine, sigma, base_patch * std::min(1.0, scale));
+    const ShapeScale shape =
+        shape_scale(model.target, model.region.frame, face, reg.fine, sigma, stricter_patch(base_patch, scale, PatchUse::kMisfit));
     reg.evidence.shape_scale = shape.scale;
     reg.evidence.shape_scale_se = shape.standard_error;
   }

@@ -183,16 +183,20 @@ double noise_patch_px(const VerdictThresholds& t, double fx_px) {
   return t.correlation_px * scale * scale;
 }
 
+double stricter_patch(double calibrated_patch, double measured_scale, PatchUse use) {
+  return calibrated_patch * (use == PatchUse::kPoseSpread ? std::max(1.0, measured_scale) : std::min(1.0, measured_scale));
+}
+
 Verdict decide(Evidence& e, const VerdictThresholds& t) {
   // Cells: the standard error of a cell mean counts one independent sample per noise patch (its
-  // area as the capture's own correlation width makes it).
+  // area as the capture's own correlation width makes it, where that is stricter).
   e.cells = e.biased_cells = 0;
   e.max_cell_bias_mm = e.max_cell_bias_z = e.cell_chi2 = 0;
+  const double patch = stricter_patch(t.correlation_px, e.noise_patch_scale, PatchUse::kMisfit);
   for (const auto& c : e.cell_stats) {
     if (c.points < t.min_cell_points) continue;
     ++e.cells;
-    const double se =
-        c.sigma_mm * std::sqrt(std::min(1.0, t.correlation_px * std::min(1.0, e.noise_patch_scale) / static_cast<double>(c.points)));
+    const double se = c.sigma_mm * std::sqrt(std::min(1.0, patch / static_cast<double>(c.points)));
     const double bias = std::abs(c.mean_mm);
     e.max_cell_bias_mm = std::max(e.max_cell_bias_mm, bias);
     e.max_cell_bias_z = std::max(e.max_cell_bias_z, bias / se);

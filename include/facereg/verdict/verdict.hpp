@@ -246,6 +246,17 @@ Evidence gather_evidence(const FineTarget& target, const FaceRegion& ct_region, 
 /// (docs/benchmarks.md, "Variations the envelope never drew").
 double noise_patch_px(const VerdictThresholds& thresholds, double fx_px);
 
+/// A test's noise patch with the capture's measured correlation (Evidence::noise_patch_scale, the
+/// patch's area against the calibration's) trusted only in the direction that makes the test
+/// stricter: occluder edges (tape, the tube) make the width read narrow on genuine captures
+/// (helper "corr", session 7), so a looser test on a measured narrow patch is not to be had.
+enum class PatchUse {
+  kPoseSpread,  ///< predicted_spread_mm: a larger patch predicts a looser pose (stricter `precision`)
+  kMisfit,      ///< the cells and shape_scale: a smaller patch gives smaller standard errors (stricter)
+};
+/// `calibrated_patch` x max(1, measured_scale) for kPoseSpread, x min(1, measured_scale) for kMisfit.
+double stricter_patch(double calibrated_patch, double measured_scale, PatchUse use);
+
 /// Fills the cell summary of `evidence` (cells, biased_cells, max_cell_bias_*) and decides.
 Verdict decide(Evidence& evidence, const VerdictThresholds& thresholds = {});
 
