@@ -2,6 +2,7 @@
 // on real surfaces (genuine vs a different head) is in test_register.cpp.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <iterator>
 #include <set>
 #include <string>
@@ -110,6 +111,36 @@ TEST(Verdict, EachRuleRefusesOnItsOwn) {
   EXPECT_TRUE(decide(e).ok);
   e.cell_stats[5] = {0, 0, 10000, 0.25, 0.5};  // 10 SE but under the 0.3 mm floor
   EXPECT_TRUE(decide(e).ok);
+}
+
+// A cell's standard error counts the face pixels its kept points stand for: the same face kept at
+// half the points (each standing for 2 pixels) gives the same cells and numbers; a cell of 30 kept
+// points standing for 60 pixels counts (min_cell_points is in pixels). Kept points farther apart
+// than a noise patch are each independent: never more samples than points.
+TEST(Verdict, CellsCountPixelsNotKeptPoints) {
+  Evidence all = genuine();
+  Evidence half = genuine();
+  for (auto& c : all.cell_stats) c.mean_mm += 0.1;
+  for (auto& c : half.cell_stats) {
+    c.mean_mm += 0.1;
+    c.points /= 2;
+  }
+  half.pixels_per_point = 2;
+  decide(all);
+  decide(half);
+  EXPECT_EQ(half.cells, all.cells);
+  EXPECT_DOUBLE_EQ(half.cell_chi2, all.cell_chi2);
+  EXPECT_DOUBLE_EQ(half.max_cell_bias_z, all.max_cell_bias_z);
+  Evidence small = genuine();
+  small.cell_stats = {{0, 0, 30, 0.0, 0.5}};
+  small.pixels_per_point = 2;
+  decide(small);
+  EXPECT_EQ(small.cells, 1);
+  // 30 points standing for 100 pixels each: 30 samples, not 3000 / 25 = 120.
+  small.cell_stats = {{0, 0, 30, 0.2, 0.5}};
+  small.pixels_per_point = 100;
+  decide(small);
+  EXPECT_NEAR(small.max_cell_bias_z, 0.2 / (0.5 / std::sqrt(30.0)), 1e-9);
 }
 
 // The jackknife against the noise: a spread well under the millimetre limit is still refused when

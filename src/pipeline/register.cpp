@@ -206,6 +206,7 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
   t = Clock::now();
   reg.evidence = gather_evidence(model.target, model.region, face, reg.fine, reg.coarse, model.landmarks, reg.camera_landmarks.landmarks,
                                  reg.noise, cap.camera);
+  reg.evidence.pixels_per_point = static_cast<double>(face_pixels) / static_cast<double>(face.size());
   // The noise patch as wide as the capture's own correlation reads (depth_noise.hpp), not the
   // calibration's 7 px stereo window.
   const DepthNoiseEstimate& ne = reg.noise_estimate;

@@ -85,6 +85,7 @@ Evidence gather_evidence(const FineTarget& target, const FaceRegion& ct_region, 
   e.inlier_rmse_mm = fine.inlier_rmse_mm;
   e.fine_converged = fine.converged;
   e.fine_convergence = fine.convergence;
+  e.focal_px = camera.fx;
   if (cam_pts.empty()) return e;
 
   std::vector<double> z;
@@ -189,14 +190,19 @@ double stricter_patch(double calibrated_patch, double measured_scale, PatchUse u
 
 Verdict decide(Evidence& e, const VerdictThresholds& t) {
   // Cells: the standard error of a cell mean counts one independent sample per noise patch (its
-  // area as the capture's own correlation width makes it, where that is stricter).
+  // area at this focal length, as the capture's own correlation width makes it where that is
+  // stricter) over the cell's pixels -- each kept point stands for pixels_per_point of them -- but
+  // never more samples than the cell keeps points (kept points a patch apart are independent).
+  const double patch_px = stricter_patch(noise_patch_px(t, e.focal_px), e.noise_patch_scale, PatchUse::kMisfit);
   e.cells = e.biased_cells = 0;
   e.max_cell_bias_mm = e.max_cell_bias_z = e.cell_chi2 = 0;
-  const double patch = stricter_patch(t.correlation_px, e.noise_patch_scale, PatchUse::kMisfit);
+  const double pixels_per_point = std::max(1.0, e.pixels_per_point);
   for (const auto& c : e.cell_stats) {
-    if (c.points < t.min_cell_points) continue;
+    const double points = static_cast<double>(c.points);
+    if (points * pixels_per_point < static_cast<double>(t.min_cell_points)) continue;
     ++e.cells;
-    const double se = c.sigma_mm * std::sqrt(std::min(1.0, patch / static_cast<double>(c.points)));
+    const double samples = std::min(points, points * pixels_per_point / patch_px);
+    const double se = c.sigma_mm / std::sqrt(std::max(1.0, samples));
     const double bias = std::abs(c.mean_mm);
     e.max_cell_bias_mm = std::max(e.max_cell_bias_mm, bias);
     e.max_cell_bias_z = std::max(e.max_cell_bias_z, bias / se);

@@ -103,6 +103,13 @@ struct Evidence {
     double sigma_mm = 0;  ///< RMS of the expected sigma_i
   };
   std::vector<Cell> cell_stats;
+  /// Face pixels each kept camera point stands for (FaceCrop::pixels / its points: >= 1 where the
+  /// crop was subsampled to max_face_points), set by the caller. A cell's standard error counts its
+  /// pixels (points x this), not its kept points, so the verdict does not depend on a speed option.
+  double pixels_per_point = 1;
+  /// The colour focal length of the capture (gather_evidence: the camera's fx): the noise patch in
+  /// colour pixels grows as fx^2 (noise_patch_px); 0 = the calibration's.
+  double focal_px = 0;
   /// The noise patch's area against the one the thresholds assume at this focal length: (measured /
   /// assumed correlation width)^2 (DepthNoiseEstimate), 1 when not measured. A 4 px stereo window
   /// correlates the noise over 1/3 the area of the 7 px one every threshold was calibrated at, so
@@ -164,13 +171,15 @@ struct VerdictThresholds {
   /// 615-617). The stereo window is fixed in the depth imagers' pixels, so in colour pixels its
   /// area grows as fx^2: 2.25 x at 1280x720 (noise_patch_px).
   double correlation_fx_px = 616.185;
-  size_t min_cell_points = 40;
+  size_t min_cell_points = 40;  ///< a cell counts from this many face pixels (kept points x Evidence::pixels_per_point)
   int max_biased_cells = 0;
   /// Many cells each a little off (a deformed or different face the rigid fit spreads its misfit
   /// over) can stay under the one-cell test: the mean squared bias z over all cells catches them.
-  /// Genuine captures score 0.35-0.88 (the standard error above is conservative); skin moved by a
-  /// 0.5 mm RMS field scores 1.8-6.9 and its TRE reaches 1.1-2.5 mm (docs/verdict.md).
-  double max_cell_chi2 = 1.3;
+  /// Counted by the cells' pixels (issue 8, session 8) genuine fits score a median 0.78, 95th
+  /// percentile 1.32-1.41, flat in distance (envelope seeds 1 and 2, max TRE < 1.5 mm; counted by the
+  /// kept points they read 0.34 at 400-500 mm and 0.70 at 600-800 mm); the limit sits 1.2 x above
+  /// that percentile as 1.3 did above the kept-point count's 1.03 (docs/verdict.md, "Cells count pixels").
+  double max_cell_chi2 = 1.6;
   /// A cell cannot know its bias better than the CT skin is known (model_sigma_mm): the standard
   /// error in that mean has this floor (real cells: >= 0.15 mm, so it only guards huge cells).
   double cell_chi2_se_floor_mm = 0.1;
@@ -211,7 +220,10 @@ struct VerdictThresholds {
   /// cell_chi2_null is the cell chi2 genuine captures score (the cell standard error is conservative):
   /// median 0.46 over the 219 fits with max TRE < 1.5 mm of envelope seeds 1 and 2 (1x and 2x), 0.57
   /// over the verdict study's 12 genuine 2x rows (docs/verdict.md, "The misfit at elevated noise").
-  double cell_chi2_null = 0.5;
+  /// Counted by pixels the genuine median is 0.78, but at 0.75-0.8 the misfit scaling let a 2.04 mm
+  /// envelope fit and a 2.76 mm occluded study fit through; 0.6 passes none >= 2 mm and keeps the
+  /// kept-point count's genuine yield (docs/verdict.md, "Cells count pixels").
+  double cell_chi2_null = 0.6;
   /// Shape: a face that is the CT's skin stretched along one face axis (a CT whose slice spacing is
   /// wrong, a different head) refuses when some per-axis scale |s_k - 1| exceeds both shape_scale_z
   /// standard errors and max_shape_scale_deviation (docs/verdict.md, "A head of the wrong shape").
