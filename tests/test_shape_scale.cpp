@@ -10,6 +10,7 @@
 #include "facereg/evaluate/evaluate.hpp"
 #include "facereg/pipeline/register.hpp"
 #include "facereg/simulate/simulate.hpp"
+#include "facereg/track/track.hpp"
 #include "model_fixture.hpp"
 #include "reg_fixture.hpp"
 #include "sim_options.hpp"
@@ -17,13 +18,21 @@
 namespace facereg {
 namespace {
 
-Registration occluded(const Mesh& skin, uint64_t seed, TreStats* tre) {
-  const auto& s = test::sample_model();
+test::Dress occluded_dress() {
   test::Dress d{30, 0, 0, 650};
   d.depth_scale = 0.0001;
   d.tube = d.tape = d.eye_pads = true;
   d.drape = DrapeEdge::kChin;
-  const Simulation sim = simulate(skin, test::dressed(d, seed));
+  return d;
+}
+
+SimulateOptions occluded_options(uint64_t seed) { return test::dressed(occluded_dress(), seed); }
+
+Registration occluded(const Mesh& skin, uint64_t seed, TreStats* tre) {
+  const auto& s = test::sample_model();
+  const SimulateOptions so = occluded_options(seed);
+  const test::Dress d = occluded_dress();
+  const Simulation sim = simulate(skin, so);
   const Registration r = register_capture(s.model, sim.frames[0], s.detector);
   *tre = compute_tre(test::prepared_ct().tre_targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
   const Evidence& e = r.evidence;
@@ -55,6 +64,31 @@ TEST(ShapeScale, StretchedOccludedHeadRefusedGenuineAccepted) {
   for (int k = 0; k < 3; ++k) {
     EXPECT_LT(std::abs(good.evidence.shape_scale[k] - 1.0), t.max_shape_scale_deviation) << "axis " << k;
     EXPECT_GT(good.evidence.shape_scale_se[k], 0.0) << "axis " << k;
+  }
+}
+
+// The tracker's light verdict has the rule too: a tracked frame of the genuine head (frontal, 500
+// mm, nothing on the face: the tracker leaves out no tape by colour) carries the per-axis scale and
+// its standard errors (what decide() tests; the rule's own refusals are in test_verdict.cpp), within
+// the limit (a swapped head is refused on the tracking step: test_track.cpp).
+TEST(ShapeScale, TrackerMeasuresTheShape) {
+  const auto& s = test::sample_model();
+  const auto& ct = test::prepared_ct();
+  const VerdictThresholds t;
+  const test::Dress d{0, 0, 0, 500};
+  Tracker tracker(s.model, s.detector);
+  const TrackFrame first = tracker.process(simulate(ct.skin, test::dressed(d, 8)).frames[0], 0, 0);
+  ASSERT_TRUE(first.ok) << first.reason;
+  const TrackFrame same = tracker.process(simulate(ct.skin, test::dressed(d, 9)).frames[0], 1, 1.0 / 30);
+  const Evidence& e = same.evidence;
+  std::printf("tracked genuine frame: path %s %s, shape %.3f / %.3f / %.3f (SE %.3f / %.3f / %.3f)\n", same.path.c_str(),
+              same.track_rule.c_str(), e.shape_scale.x(), e.shape_scale.y(), e.shape_scale.z(), e.shape_scale_se.x(), e.shape_scale_se.y(),
+              e.shape_scale_se.z());
+  EXPECT_EQ(same.path, "track") << same.track_reason;
+  EXPECT_TRUE(same.ok) << same.reason;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_GT(e.shape_scale_se[k], 0.0) << "axis " << k;
+    EXPECT_LT(std::abs(e.shape_scale[k] - 1.0), t.max_shape_scale_deviation) << "axis " << k;
   }
 }
 

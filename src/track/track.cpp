@@ -5,6 +5,8 @@
 #include <chrono>
 #include <utility>
 
+#include "facereg/verdict/shape_scale.hpp"
+
 namespace facereg {
 namespace {
 
@@ -47,6 +49,19 @@ void Tracker::track(const Capture& cap, const PreparedFrame& prepared, TrackFram
   out.fine = fine_register(model_.target, crop.points, *last_, fo);
   out.evidence =
       gather_evidence(model_.target, model_.region, crop.points, out.fine, previous, model_.landmarks, Landmarks3D{}, noise_, cap.camera);
+  out.evidence.pixels_per_point = static_cast<double>(crop.pixels) / static_cast<double>(std::max<size_t>(1, crop.points.size()));
+  out.evidence.noise_patch_scale = noise_patch_scale_;
+  // The shape rule as the full verdict has it: a linear fit over the kept points (a few ms against
+  // fine's tens; docs/benchmarks.md), so a tracked head is never judged on a weaker verdict than its
+  // first frame was.
+  if (out.fine.converged && !crop.points.empty()) {
+    const double patch = noise_patch_px(light_, cap.camera.fx) * static_cast<double>(crop.points.size()) / static_cast<double>(crop.pixels);
+    const ShapeScale shape =
+        shape_scale(model_.target, model_.region.frame, crop.points, out.fine, point_sigmas(noise_, model_.target, crop.points, out.fine),
+                    stricter_patch(patch, noise_patch_scale_, PatchUse::kMisfit));
+    out.evidence.shape_scale = shape.scale;
+    out.evidence.shape_scale_se = shape.standard_error;
+  }
   const Verdict v = decide(out.evidence, light_);
   out.ok = v.ok;
   out.rule = v.rule;
@@ -68,6 +83,7 @@ void Tracker::full_registration(const Capture& cap, TrackFrame& out) {
   if (r.ok) {
     out.ct_to_camera = r.ct_to_camera;
     noise_ = r.noise;
+    noise_patch_scale_ = r.evidence.noise_patch_scale;
   }
 }
 

@@ -3,7 +3,7 @@
 /// pose and judged by a light verdict -- the verdict's own Evidence and decide() rules, with the
 /// last pose standing in for the coarse one (so "fine_vs_coarse" becomes the movement since the
 /// last frame) and without the jackknife and the landmarks (the two costly tests, which vouched
-/// for the pose when the full registration accepted it). When the light verdict refuses (the head
+/// for the pose when the full registration accepted it); `shape_scale` is kept (a linear fit). When the light verdict refuses (the head
 /// moved more than fine can follow, or the surface stopped matching), the full registration runs
 /// again on that frame, and the result says so. @file
 #pragma once
@@ -77,8 +77,9 @@ class Tracker {
   const FaceDetector& detector_;
   TrackOptions options_;
   VerdictThresholds light_;
-  std::optional<Rigid> last_;  ///< the last accepted pose
-  NoiseModel noise_;           ///< of the last full registration (the capture's noise does not change between frames)
+  std::optional<Rigid> last_;     ///< the last accepted pose
+  NoiseModel noise_;              ///< of the last full registration (the capture's noise does not change between frames)
+  double noise_patch_scale_ = 1;  ///< Evidence::noise_patch_scale of the last full registration (its measured correlation)
 };
 
 }  // namespace facereg
