@@ -260,8 +260,9 @@ double noise_patch_px(const VerdictThresholds& thresholds, double fx_px);
 
 /// A test's noise patch with the capture's measured correlation (Evidence::noise_patch_scale, the
 /// patch's area against the calibration's) trusted only in the direction that makes the test
-/// stricter: occluder edges (tape, the tube) make the width read narrow on genuine captures
-/// (helper "corr", session 7), so a looser test on a measured narrow patch is not to be had.
+/// stricter: the width is read on the windows of noise alone (depth_noise.hpp), but before that
+/// the tube's and tape's edges read it narrow on genuine captures (session 7) and the reading
+/// remains a sample, so a looser test on a measured narrow patch is not to be had.
 enum class PatchUse {
   kPoseSpread,  ///< predicted_spread_mm: a larger patch predicts a looser pose (stricter `precision`)
   kMisfit,      ///< the cells and shape_scale: a smaller patch gives smaller standard errors (stricter)
