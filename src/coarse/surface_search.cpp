@@ -321,10 +321,7 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
     h.pose.translation() = -(front[0] - shift);  // + a capture front below
     h.score = 0;
   });
-  if (cancelled()) {
-    res.reason = "cancelled";
-    return res;
-  }
+  if (cancelled()) return stopped();
   std::vector<Hypothesis> hyps;
   for (const Vec3& anchor : cam_fronts)
     for (const Hypothesis& t : turns) {
@@ -378,10 +375,7 @@ SurfaceSearchResult surface_search(const FineTarget& target, const FaceFrame& fr
       h.pose = f.ct_to_camera;
       h.score = score_of(f) * seen_share(h.pose, rigid_sample);
     });
-    if (cancelled()) {
-      res.reason = "cancelled";
-      return res;
-    }
+    if (cancelled()) return stopped();
     std::stable_sort(hyps.begin(), hyps.end(), by_score);
     hyps.resize(std::min(hyps.size(), std::max<size_t>(1, round.keep)));
   }
