@@ -294,9 +294,12 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
   std::future<SurfaceSearchResult> early_search;
   std::atomic<int> search_gate{0};
   const int cores = default_workers();
-  auto done = [&] {
-    search_gate = -1;  // not needed (any more): stopped, and its stop counted in the time
+  auto stop_search = [&] {  // not needed (any more): stopped and joined
+    search_gate = -1;
     if (early_search.valid()) early_search.wait();
+  };
+  auto done = [&] {
+    stop_search();  // its stop counted in the time
     reg.timing.total_s = since(t0);
     return reg;
   };
@@ -360,13 +363,9 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
     };
   // Leaving by an exception too: the search is stopped and joined before what it reads goes.
   struct JoinOnLeaving {
-    std::atomic<int>& gate;
-    std::future<SurfaceSearchResult>& search;
-    ~JoinOnLeaving() {
-      gate = -1;
-      if (search.valid()) search.wait();
-    }
-  } join_search{search_gate, early_search};
+    decltype(stop_search)& stop;
+    ~JoinOnLeaving() { stop(); }
+  } join_search{stop_search};
   t = Clock::now();
   const auto lm = find_camera_landmarks(cap, detector, o.landmarks, &occluders, depth_work);
   reg.timing.landmarks_s = since(t);
