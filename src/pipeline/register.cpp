@@ -219,17 +219,12 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
   if (reg.fine.converged) {
     reg.stability = jackknife_stability(model.target, model.region.frame, face, reg.fine, fo, model.probes);
     const std::vector<double> sigma = point_sigmas(reg.noise, model.target, face, reg.fine);
-    // The kept points sharing one noise patch: the patch's pixels (at this camera's focal length
-    // and measured correlation, trusted only where it makes the test stricter) times the share kept.
-    const double base_patch =
-        noise_patch_px(o.verdict, cap.camera.fx) * static_cast<double>(face.size()) / static_cast<double>(face_pixels);
-    const double scale = reg.evidence.noise_patch_scale;
-    reg.stability.predicted_spread_mm =
-        predicted_spread_mm(model.target, face, reg.fine, sigma, stricter_patch(base_patch, scale, PatchUse::kPoseSpread), model.probes);
+    reg.stability.predicted_spread_mm = predicted_spread_mm(
+        model.target, face, reg.fine, sigma, kept_points_per_patch(reg.evidence, o.verdict, PatchUse::kPoseSpread), model.probes);
     reg.evidence.tre_spread_mm = reg.stability.tre_spread_mm;
     reg.evidence.predicted_spread_mm = reg.stability.predicted_spread_mm;
-    const ShapeScale shape =
-        shape_scale(model.target, model.region.frame, face, reg.fine, sigma, stricter_patch(base_patch, scale, PatchUse::kMisfit));
+    const ShapeScale shape = shape_scale(model.target, model.region.frame, face, reg.fine, sigma,
+                                         kept_points_per_patch(reg.evidence, o.verdict, PatchUse::kMisfit));
     reg.evidence.shape_scale = shape.scale;
     reg.evidence.shape_scale_se = shape.standard_error;
   }

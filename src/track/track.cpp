@@ -55,10 +55,9 @@ void Tracker::track(const Capture& cap, const PreparedFrame& prepared, TrackFram
   // fine's tens; docs/benchmarks.md), so a tracked head is never judged on a weaker verdict than its
   // first frame was.
   if (out.fine.converged && !crop.points.empty()) {
-    const double patch = noise_patch_px(light_, cap.camera.fx) * static_cast<double>(crop.points.size()) / static_cast<double>(crop.pixels);
     const ShapeScale shape =
         shape_scale(model_.target, model_.region.frame, crop.points, out.fine, point_sigmas(noise_, model_.target, crop.points, out.fine),
-                    stricter_patch(patch, noise_patch_scale_, PatchUse::kMisfit));
+                    kept_points_per_patch(out.evidence, light_, PatchUse::kMisfit));
     out.evidence.shape_scale = shape.scale;
     out.evidence.shape_scale_se = shape.standard_error;
   }

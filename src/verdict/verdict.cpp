@@ -188,12 +188,16 @@ double stricter_patch(double calibrated_patch, double measured_scale, PatchUse u
   return calibrated_patch * (use == PatchUse::kPoseSpread ? std::max(1.0, measured_scale) : std::min(1.0, measured_scale));
 }
 
+double kept_points_per_patch(const Evidence& e, const VerdictThresholds& t, PatchUse use) {
+  return stricter_patch(noise_patch_px(t, e.focal_px), e.noise_patch_scale, use) / std::max(1.0, e.pixels_per_point);
+}
+
 Verdict decide(Evidence& e, const VerdictThresholds& t) {
   // Cells: the standard error of a cell mean counts one independent sample per noise patch (its
   // area at this focal length, as the capture's own correlation width makes it where that is
   // stricter) over the cell's pixels -- each kept point stands for pixels_per_point of them -- but
   // never more samples than the cell keeps points (kept points a patch apart are independent).
-  const double patch_px = stricter_patch(noise_patch_px(t, e.focal_px), e.noise_patch_scale, PatchUse::kMisfit);
+  const double kept_per_patch = kept_points_per_patch(e, t, PatchUse::kMisfit);
   e.cells = e.biased_cells = 0;
   e.max_cell_bias_mm = e.max_cell_bias_z = e.cell_chi2 = 0;
   const double pixels_per_point = std::max(1.0, e.pixels_per_point);
@@ -201,7 +205,7 @@ Verdict decide(Evidence& e, const VerdictThresholds& t) {
     const double points = static_cast<double>(c.points);
     if (points * pixels_per_point < static_cast<double>(t.min_cell_points)) continue;
     ++e.cells;
-    const double samples = std::min(points, points * pixels_per_point / patch_px);
+    const double samples = std::min(points, points / kept_per_patch);
     const double se = c.sigma_mm / std::sqrt(std::max(1.0, samples));
     const double bias = std::abs(c.mean_mm);
     e.max_cell_bias_mm = std::max(e.max_cell_bias_mm, bias);

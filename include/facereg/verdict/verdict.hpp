@@ -270,6 +270,12 @@ enum class PatchUse {
 /// `calibrated_patch` x max(1, measured_scale) for kPoseSpread, x min(1, measured_scale) for kMisfit.
 double stricter_patch(double calibrated_patch, double measured_scale, PatchUse use);
 
+/// Kept camera points sharing one noise patch in the capture `evidence` judges: the patch's colour
+/// pixels at its focal length (noise_patch_px), the measured correlation trusted only where that
+/// makes `use` stricter (stricter_patch), over the face pixels each kept point stands for
+/// (Evidence::pixels_per_point). What the cells, shape_scale and the predicted spread count by.
+double kept_points_per_patch(const Evidence& evidence, const VerdictThresholds& thresholds, PatchUse use);
+
 /// Fills the cell summary of `evidence` (cells, biased_cells, max_cell_bias_*) and decides.
 Verdict decide(Evidence& evidence, const VerdictThresholds& thresholds = {});
 
