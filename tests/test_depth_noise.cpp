@@ -111,7 +111,7 @@ TEST(DepthNoise, MeasuresTheNoiseCorrelationWidth) {
 // across the tape's edges hold shape a quadric does not follow; weighed by their variance they
 // dominated the pooled residual ACF, which falls off faster there than the noise's: 0.5-0.75 x the
 // simulated width, read as a narrower unit (genuine captures refused by cell_chi2). Read on the
-// windows whose variance is within correlation_max_variance_ratio of the median, the width stays
+// windows whose variance is within DepthNoiseOptions::max_variance_ratio of the median, the width stays
 // within the tolerance of the simulated 7 px, so the assumed width is used. Poses and seeds are
 // not the envelope captures the diagnosis was made on.
 TEST(DepthNoise, TapedIntubatedCapturesReadTheSevenPixelWidth) {

@@ -173,6 +173,9 @@ double robust_sigma(const std::vector<double>& r) {
 // variance, incidence and depth, and the pooled residual lag products (below).
 struct Window {
   double variance, grazing, z;
+  /// Over the variance the noise model expects in this window (its incidence and depth, as
+  /// sigma_z = c grazing z^2): the factor that makes windows of pure noise alike.
+  double model_weight() const { return 1 / (grazing * grazing * z * z * z * z); }
 };
 // A window's lag-k residual products (k = 0..kLags) in units of the variance the noise model
 // expects there (its depth and incidence): the same for every window of pure noise.
@@ -198,14 +201,15 @@ struct Scan {
 struct Inlier {
   double limit;
   Inlier(const std::vector<double>& normalised, double max_ratio) : limit(max_ratio * median(normalised)) {
-    std::vector<double> kept;
-    for (size_t kept_before = normalised.size() + 1; kept.size() < kept_before;) {
-      kept_before = kept.empty() ? normalised.size() : kept.size();
-      kept.clear();
+    // Each pass keeps a subset of the last one's; done when a pass keeps them all (or none).
+    for (size_t last = normalised.size();;) {
+      std::vector<double> kept;
       for (double v : normalised)
         if (v <= limit) kept.push_back(v);
       if (kept.empty()) break;
       limit = max_ratio * median(kept);
+      if (kept.size() == last) break;
+      last = kept.size();
     }
   }
   bool operator()(double normalised) const { return normalised <= limit; }
@@ -300,7 +304,7 @@ Scan scan_windows(const Capture& cap, const DepthNoiseOptions& o, const Image<ui
     // lag products, in units of the variance the noise model expects there (pooled_acf).
     const double noise_variance = ss / inliers - quantisation;
     if (noise_variance <= 0.25 * ss / inliers) continue;  // mostly quantisation: no correlation to read
-    const double weight = 1 / (windows.back().grazing * windows.back().grazing * z * z * z * z);
+    const double weight = windows.back().model_weight();
     Lags lags{weight * noise_variance, {}};
     for (int k = 1; k <= kLags; ++k) {
       double sum = 0;
@@ -356,8 +360,7 @@ DepthNoiseEstimate estimate_depth_noise(const Capture& cap, const DepthNoiseOpti
   // Noise only (Inlier): the absorbed share divides every window alike, so it is left out here.
   std::vector<double> normalised(windows.size());
   for (size_t i = 0; i < windows.size(); ++i) {
-    const Window& win = windows[i];
-    normalised[i] = std::max(0.0, win.variance - quantisation) / (win.grazing * win.grazing * win.z * win.z * win.z * win.z);
+    normalised[i] = std::max(0.0, windows[i].variance - quantisation) * windows[i].model_weight();
   }
   const Inlier inlier(normalised, o.max_variance_ratio);
   size_t kept_windows = 0;
