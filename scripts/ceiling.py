@@ -16,6 +16,10 @@ Reads `facereg_envelope_study --diagnose` outputs (their "fit pipeline" / "fit t
   scripts/ceiling.py rules ENVELOPE.md... [--verdict STUDY.md...]
                                                    candidate `precision` rules on the fits every
                                                    other rule passes: accepted, < 1.5 mm, >= 2 mm
+  scripts/ceiling.py null ENVELOPE.md... [--verdict STUDY.md...]
+                                                   the cell chi2 of fits with no misfit (from the truth,
+                                                   no occluders) against occluded ones, by noise and
+                                                   distance; `precision` re-decided at other nulls
 
 Offline: a fit refused by another limit could have been replaced by the surface search's, so the
 `rules` table is a guide for choosing; the studies re-run with the chosen limit are the check.
@@ -47,7 +51,7 @@ def read_envelope(path):
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         if len(cells) >= 13 and cells[0].isdigit():
             occluders = cells[5].split(" ")[0]
-            current = {"file": path, "id": int(cells[0]), "row": (occluders, cells[6]), "mm": float(cells[4])}
+            current = {"file": path, "id": int(cells[0]), "row": (occluders, cells[6]), "mm": float(cells[4]), "yaw": float(cells[1])}
             captures.append(current)
         elif current and "fit pipeline:" in line:
             current["pipeline"] = parse_fit(line.split("fit pipeline:")[1])
@@ -57,21 +61,25 @@ def read_envelope(path):
 
 
 def read_verdict(path):
-    """Rows of one verdict-study output with a fine transform, as fits."""
-    fits = []
+    """Rows of one verdict-study output with a fine transform, as fits (columns found by their header)."""
+    fits, col = [], {}
     for line in open(path):
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cells) < 15 or "/" not in cells[5] or cells[5] == "-":
+        if cells and cells[0] == "change":
+            col = {name: k for k, name in enumerate(cells)}
+            continue
+        if not col or len(cells) < len(col) or "/" not in cells[col["TRE mean / max (mm)"]]:
             continue
         try:
-            mean, mx = (float(x) for x in cells[5].split("/"))
+            mean, mx = (float(x) for x in cells[col["TRE mean / max (mm)"]].split("/"))
         except ValueError:
             continue
-        chi2 = float(cells[9])
+        pred, misfit = float(cells[col["predicted spread (mm)"]]), float(cells[col["misfit factor"]])
+        fails = cells[col["rules failed"]]
         fits.append({
-            "change": cells[0], "pose": cells[1], "ok": cells[4] == "ok", "max": mx, "chi2": chi2, "jk": float(cells[10]),
-            "pred": float(cells[11]), "misfit": float(cells[12]), "prec": float(cells[11]) * float(cells[12]),
-            "fails": [] if cells[14] == "-" else cells[14].split(","),
+            "change": cells[0], "pose": cells[1], "ok": cells[col["verdict"]] == "ok", "max": mx, "chi2": float(cells[col["cell chi2"]]),
+            "jk": float(cells[col["TRE spread (mm)"]]), "pred": pred, "misfit": misfit, "prec": pred * misfit,
+            "fails": [] if fails == "-" else fails.split(","),
             "genuine": cells[0] in ("none", "offset +0.5 mm", "offset -0.5 mm"),
         })
     return fits
@@ -222,7 +230,51 @@ def rules(args):
               f"{sum(f['max'] >= WRONG for f in v)} | {max([f['max'] for f in v], default=0):.2f} |")
 
 
+def null(args):
+    """The misfit factor's null: what the cell chi2 reads where nothing but noise is left."""
+    env, ver = split_args(args)
+    caps = [c for p in env for c in read_envelope(p)]
+
+    def q(xs):
+        if not xs:
+            return "- | -"
+        return f"{sum(xs) / len(xs):.2f} | " + " / ".join(f"{quantile(xs, x):.2f}" for x in (0.05, 0.5, 0.9, 0.95))
+
+    groups = [("all", lambda c: True)]
+    groups += [(n, (lambda n: lambda c: c["row"][1] == n)(n)) for n in ("1x", "2x")]
+    for noise in ("1x", "2x"):
+        groups += [(f"{noise} {lo}-{lo + 100} mm", (lambda noise, lo: lambda c: c["row"][1] == noise and lo <= c["mm"] < lo + 100)(noise, lo))
+                   for lo in (400, 500, 600)]
+    # Where the factor can decide: predicted spread x sqrt(max_cell_chi2 1.6 / null 0.6) > 2/3 mm.
+    groups += [("predicted >= 0.41 mm", lambda c: c["truth"].get("pred", 0) >= 0.41)]
+    groups += [(f"yaw {'< 30' if lo == 0 else '>= 30'} deg", (lambda lo: lambda c: (abs(c["yaw"]) >= 30) == (lo == 30))(lo)) for lo in (0, 30)]
+    print("| fits (max TRE < 1.5 mm) | occluders | n | cell chi2 mean | 5th / 50th / 90th / 95th |")
+    print("|---|---|---|---|---|")
+    for who in ("truth", "pipeline"):
+        for occ in ("none", "occluded"):
+            for name, sel in groups:
+                xs = [c[who]["chi2"] for c in caps if sel(c) and (c["row"][0] == "none") == (occ == "none") and has_fine(c[who])
+                      and c[who]["max"] < GOOD]
+                print(f"| {who}, {name} | {occ} | {len(xs)} | {q(xs)} |")
+    vf = [f for path in ver for f in read_verdict(path) if f["genuine"] and f["max"] < GOOD]
+    for noise in ("1x", "2x"):
+        xs = [f["chi2"] for f in vf if ("noise 2x" in f["pose"]) == (noise == "2x")]
+        print(f"| verdict study genuine, {noise} | (as the study) | {len(xs)} | {q(xs)} |")
+    # Offline: `precision` at other nulls on the fits every other rule passes (the pipeline's).
+    fits = genuine_fits(env, ver)
+    print("\n| null | envelope accepted | < 1.5 mm | 1.5-2 mm | >= 2 mm | worst | verdict study accepted | its 1.5-2 mm | its >= 2 mm | its worst |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for n0 in (0.6, 0.7, 0.75, 0.8, 0.9, 1.0):
+        def passes(f, n0=n0):
+            return f["pred"] * math.sqrt(max(1.0, f["chi2"] / n0)) <= 2.0 / 3.0
+        e = [f for f, src in fits if src.startswith("envelope") and passes(f)]
+        v = [f for f, src in fits if src.startswith("verdict") and passes(f)]
+        print(f"| {n0:.2f} | {len(e)} | {sum(f['max'] < GOOD for f in e)} | {sum(GOOD <= f['max'] < WRONG for f in e)} | "
+              f"{sum(f['max'] >= WRONG for f in e)} | {max([f['max'] for f in e], default=0):.2f} | {len(v)} | "
+              f"{sum(GOOD <= f['max'] < WRONG for f in v)} | {sum(f['max'] >= WRONG for f in v)} | {max([f['max'] for f in v], default=0):.2f} |")
+
+
 if __name__ == "__main__":
-    if len(sys.argv) < 3 or sys.argv[1] not in ("ceiling", "ratios", "trend", "rules"):
+    if len(sys.argv) < 3 or sys.argv[1] not in ("ceiling", "ratios", "trend", "rules", "null"):
         sys.exit(__doc__)
-    {"ceiling": lambda a: ceiling(a), "ratios": ratios, "trend": trend, "rules": rules}[sys.argv[1]](sys.argv[2:])
+    {"ceiling": lambda a: ceiling(a), "ratios": ratios, "trend": trend, "rules": rules, "null": null}[sys.argv[1]](sys.argv[2:])

@@ -14,8 +14,13 @@
 // accepted, how many of those at max TRE >= 2 mm, and their evidence. The session 8 tail class is
 // `--class 30,20,670,2,tube --seeds 8101-8180`.
 //
-//   build/bin/facereg_calibration_study [--draws K] [--seed S] [--precision-limit MM] [CT] > calibration.md
-//   build/bin/facereg_calibration_study --class Y,P,MM,X,OCC --seeds A-B [--precision-limit MM] [CT]
+// Per pose also the cell chi2 of those fits (from the truth: what the misfit factor's null is meant
+// to be where the face matches the CT rigidly) and the RMS error against `precision`'s spread
+// (predicted x the misfit factor) at the verdict's cell_chi2_null and at `--null X` beside it.
+// `--bare` drops every pose's occluders (same poses, same noise seeds): the CT's own skin alone.
+//
+//   build/bin/facereg_calibration_study [--draws K] [--seed S] [--precision-limit MM] [--cell-chi2-null X] [--null X] [--bare] [CT] >
+//   calibration.md build/bin/facereg_calibration_study --class Y,P,MM,X,OCC --seeds A-B [--precision-limit MM] [--cell-chi2-null X] [CT]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -50,6 +55,8 @@ Pose with_occluders(Pose d, int level) {
 struct Args {
   int draws = 12;
   uint64_t seed = 1;
+  double other_null = 0.6;  ///< the misfit factor's null reported beside the verdict's
+  bool bare = false;        ///< drop the poses' occluders
   bool has_class = false;
   Pose klass{};
   uint64_t first = 0, last = 0;
@@ -57,8 +64,9 @@ struct Args {
 };
 
 const char* const kUsage =
-    "usage: facereg_calibration_study [--draws K] [--seed S] [--precision-limit MM] [CT]\n"
-    "       facereg_calibration_study --class YAW,PITCH,MM,NOISE,OCCLUDERS --seeds FIRST-LAST [--precision-limit MM] [CT]";
+    "usage: facereg_calibration_study [--draws K] [--seed S] [--precision-limit MM] [--cell-chi2-null X] [--null X] [--bare] [CT]\n"
+    "       facereg_calibration_study --class YAW,PITCH,MM,NOISE,OCCLUDERS --seeds FIRST-LAST [--precision-limit MM] [--cell-chi2-null X] "
+    "[CT]";
 
 int occluder_level(const std::string& name) {
   for (int l = 0; l < study::kOccluderLevels; ++l)
@@ -83,9 +91,15 @@ Args parse(int argc, char** argv, VerdictThresholds& verdict) {
   int unused_n = 0;
   study::parse_arguments(argc, argv, kUsage, a.ct, [&](const std::string& s, int& i) {
     if (study::parse_draw_option(argc, argv, i, unused_n, a.seed) || study::parse_precision_limit(argc, argv, i, verdict)) return true;
+    if (s == "--bare") {
+      a.bare = true;
+      return true;
+    }
     if (i + 1 >= argc) return false;
     if (s == "--draws") {
       a.draws = std::max(2, std::atoi(argv[++i]));
+    } else if (s == "--null") {
+      a.other_null = std::atof(argv[++i]);
     } else if (s == "--class") {
       a.klass = parse_class(argv[++i]);
       a.has_class = true;
@@ -192,12 +206,15 @@ int run_draws(const Args& a, const study::Head& head, const FaceDetector& detect
   std::printf(
       "| pose | fits | median max TRE | max TRE | RMS error at worst target | bias at worst target | scatter at worst target | "
       "predicted, worst target | predicted, worst probe | jackknife (median) | RMS / predicted (targets) | RMS / predicted (probes) | max "
-      "TRE / predicted: measured median, 90th, max | the model's median, 90th, 99th, 99.9th |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "TRE / predicted: measured median, 90th, max | the model's median, 90th, 99th, 99.9th | cell chi2: mean, median, 90th | RMS / "
+      "precision spread, null %.2f | the same, null %.2f |\n",
+      options.verdict.cell_chi2_null, a.other_null);
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   int pose_index = 0;
-  for (const Pose& p : kPoses) {
+  for (const Pose& posed : kPoses) {
+    const Pose p = a.bare ? with_occluders(posed, 0) : posed;
     std::vector<std::vector<Vec3>> err;  // [draw][target]
-    std::vector<double> max_tre, pred_t, pred_p, jackknife, model, measured;
+    std::vector<double> max_tre, pred_t, pred_p, jackknife, model, measured, chi2;
     std::mt19937_64 mc(7);
     for (int k = 0; k < a.draws; ++k) {
       Simulation sim;
@@ -220,6 +237,7 @@ int run_draws(const Args& a, const study::Head& head, const FaceDetector& detect
       pred_t.push_back(spread_at_mm(cov, s.r.fine.ct_to_camera, targets));
       pred_p.push_back(spread_at_mm(cov, s.r.fine.ct_to_camera, head.model.probes));
       jackknife.push_back(s.r.evidence.tre_spread_mm);
+      chi2.push_back(s.r.evidence.cell_chi2);
       measured.push_back(s.tre.max_mm / pred_t.back());
       for (double x : model_max_ratios(cov, s.r.fine.ct_to_camera, targets, 500, mc)) model.push_back(x);
     }
@@ -241,13 +259,22 @@ int run_draws(const Args& a, const study::Head& head, const FaceDetector& detect
       scatter = std::max(scatter, std::sqrt(sc / (k - 1)));
     }
     const double pt = median(pred_t), pp = median(pred_p);
+    // precision's spread at the worst target: the predicted one times the misfit factor at `null`.
+    auto precision_at = [&](double null) {
+      std::vector<double> out;
+      for (size_t d = 0; d < chi2.size(); ++d) out.push_back(pred_t[d] * std::sqrt(std::max(1.0, chi2[d] / null)));
+      return median(out);
+    };
+    double chi2_mean = 0;
+    for (double c : chi2) chi2_mean += c / static_cast<double>(chi2.size());
     std::printf(
         "| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %.2f | %.2f, %.2f, "
-        "%.2f | %.2f, %.2f, %.2f, %.2f |\n",
+        "%.2f | %.2f, %.2f, %.2f, %.2f | %.2f, %.2f, %.2f | %.2f | %.2f |\n",
         test::describe(p).c_str(), err.size(), median(max_tre), *std::max_element(max_tre.begin(), max_tre.end()), rms, bias, scatter, pt,
         pp, median(jackknife), rms / pt, rms / pp, median(measured), quantile(measured, 0.9),
         *std::max_element(measured.begin(), measured.end()), median(model), quantile(model, 0.9), quantile(model, 0.99),
-        quantile(model, 0.999));
+        quantile(model, 0.999), chi2_mean, median(chi2), quantile(chi2, 0.9), rms / precision_at(options.verdict.cell_chi2_null),
+        rms / precision_at(a.other_null));
     std::fflush(stdout);
   }
   return 0;

@@ -7,8 +7,8 @@
 // accepted with max TRE >= 2 mm.
 //
 //   build/bin/facereg_envelope_study [--n N] [--seed S] [--frames F] [--static-share S] [--no-search] [--only I,J,..]
-//                                    [--diagnose] [--save DIR] [--rerun-jackknife] [--precision-limit MM] [--max-face-points N]
-//                                    [CT] > envelope.md
+//                                    [--diagnose] [--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X]
+//                                    [--max-face-points N] [CT] > envelope.md
 //
 // --frames F registers each capture from F frames of the still head fused (register_frames; the
 // time per capture then includes the fusing); --static-share the share of the depth noise variance
@@ -24,7 +24,8 @@
 // RegisterOptions::given_pose), each with its max TRE, the verdict's figures and every rule it fails
 // (scripts/ceiling.py tabulates them: the ceiling of a perfect coarse stage, and the gap by reason).
 // --rerun-jackknife adds the jackknives by fine re-runs beside the verdict's one-step one (slow).
-// --precision-limit sets the `precision` rule's limit (VerdictThresholds::max_predicted_spread_mm);
+// --precision-limit sets the `precision` rule's limit (VerdictThresholds::max_predicted_spread_mm),
+// --cell-chi2-null its misfit factor's null (VerdictThresholds::cell_chi2_null);
 // --max-face-points the crop's subsampling cap (RegisterOptions::max_face_points).
 //
 // The draw is seeded (default 1): the same N and seed give the same captures. Every capture has a
@@ -70,7 +71,7 @@ struct Args {
 
 const char* const kUsage =
     "usage: facereg_envelope_study [--n N] [--seed S] [--frames F] [--static-share S] [--no-search] [--only I,J,..] [--diagnose] "
-    "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--max-face-points N] [CT]";
+    "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-face-points N] [CT]";
 
 Args parse(int argc, char** argv, VerdictThresholds& verdict) {
   Args a;

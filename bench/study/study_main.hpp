@@ -83,11 +83,19 @@ inline std::string failed_rules(const Evidence& e, const VerdictThresholds& t) {
   return out.empty() ? "-" : out;
 }
 
-/// `--precision-limit MM` (VerdictThresholds::max_predicted_spread_mm), for the studies that
-/// calibrate it. True when argv[i] was it (i is then past its value).
+/// `--precision-limit MM` (VerdictThresholds::max_predicted_spread_mm) and `--cell-chi2-null X`
+/// (VerdictThresholds::cell_chi2_null, the misfit factor's null), for the studies that calibrate
+/// the `precision` rule. True when argv[i] was one of them (i is then past its value).
 inline bool parse_precision_limit(int argc, char** argv, int& i, VerdictThresholds& t) {
-  if (std::string(argv[i]) != "--precision-limit" || i + 1 >= argc) return false;
-  t.max_predicted_spread_mm = std::atof(argv[++i]);
+  const std::string s = argv[i];
+  if (i + 1 >= argc) return false;
+  if (s == "--precision-limit") {
+    t.max_predicted_spread_mm = std::atof(argv[++i]);
+  } else if (s == "--cell-chi2-null") {
+    t.cell_chi2_null = std::atof(argv[++i]);
+  } else {
+    return false;
+  }
   return true;
 }
 
