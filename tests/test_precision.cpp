@@ -195,6 +195,49 @@ TEST(Precision, DepthQuantisationIsWhiteOnTheFace) {
   }
 }
 
+// Twelve noise draws of one capture of the sample CT's own skin (0 deg, 650 mm, 2x noise: where
+// `precision` binds), each registered by fine from the truth: nothing but noise is left in them.
+struct NoiseDraws {
+  double rms_worst_mm = 0;        ///< RMS error over the draws at the worst of the 200 TRE targets
+  std::vector<double> predicted;  ///< the predicted spread at the worst target, per draw
+  std::vector<double> precision;  ///< ... times the verdict's misfit factor, per draw
+  std::vector<double> cell_chi2;  ///< the verdict's cell chi2, per draw
+};
+
+const NoiseDraws& noise_draws() {
+  static const NoiseDraws d = [] {
+    NoiseDraws out;
+    const test::SampleModel& m = test::sample_model();
+    const auto& ct = test::prepared_ct();
+    std::vector<double> sum_sq(ct.tre_targets.size(), 0.0);
+    int fits = 0;
+    for (uint64_t seed = 9301; seed <= 9312; ++seed) {
+      const Simulation sim = simulate(ct.skin, test::dressed({0, 0, 0, 650, 2.0}, seed));
+      const Rigid& truth = sim.scene.pose.ct_to_camera;
+      RegisterOptions ro;
+      ro.given_pose = truth;
+      const Registration r = register_capture(m.model, sim.frames[0], m.detector, ro);
+      EXPECT_TRUE(r.fine.converged) << seed;
+      if (!r.fine.converged) continue;
+      ++fits;
+      for (size_t j = 0; j < ct.tre_targets.size(); ++j)
+        sum_sq[j] += (r.fine.ct_to_camera * ct.tre_targets[j] - truth * ct.tre_targets[j]).squaredNorm();
+      const std::vector<double> sigma = point_sigmas(r.noise, m.model.target, r.face_points, r.fine);
+      const Matrix6 cov = predicted_pose_covariance(m.model.target, r.face_points, r.fine, sigma,
+                                                    kept_points_per_patch(r.evidence, ro.verdict, PatchUse::kPoseSpread),
+                                                    point_white_sigmas(r.noise, m.model.target, r.face_points, r.fine));
+      out.predicted.push_back(spread_at_mm(cov, r.fine.ct_to_camera, ct.tre_targets));
+      out.precision.push_back(out.predicted.back() * r.evidence.misfit_factor);
+      out.cell_chi2.push_back(r.evidence.cell_chi2);
+      // The verdict's seven probes stand for the targets: the same spread within a few per cent.
+      EXPECT_NEAR(r.evidence.predicted_spread_mm / out.predicted.back(), 1.0, 0.08) << seed;
+    }
+    if (fits) out.rms_worst_mm = std::sqrt(*std::max_element(sum_sq.begin(), sum_sq.end()) / fits);
+    return out;
+  }();
+  return d;
+}
+
 // The predicted spread is a standard error: over repeated noise draws of one capture, fine from the
 // truth, the RMS error at the worst of the 200 TRE targets is what it predicts there. Counted with
 // the cells' 25 px noise patch (the prediction until session 9) it ran 1.35 x short at this pose
@@ -202,33 +245,37 @@ TEST(Precision, DepthQuantisationIsWhiteOnTheFace) {
 // correlation's integral (VerdictThresholds::pose_correlation_px) gives ~1.0 (docs/verdict.md, "What
 // `precision` bounds"). Twelve draws measure the RMS to ~10 %: the band catches the old 1.35.
 TEST(Precision, PredictedSpreadIsTheRmsErrorOverNoiseDraws) {
-  const test::SampleModel& m = test::sample_model();
-  const auto& ct = test::prepared_ct();
-  std::vector<double> sum_sq(ct.tre_targets.size(), 0.0), predicted;
-  int fits = 0;
-  for (uint64_t seed = 9301; seed <= 9312; ++seed) {
-    const Simulation sim = simulate(ct.skin, test::dressed({0, 0, 0, 650, 2.0}, seed));
-    const Rigid& truth = sim.scene.pose.ct_to_camera;
-    RegisterOptions ro;
-    ro.given_pose = truth;
-    const Registration r = register_capture(m.model, sim.frames[0], m.detector, ro);
-    ASSERT_TRUE(r.fine.converged) << seed;
-    ++fits;
-    for (size_t j = 0; j < ct.tre_targets.size(); ++j)
-      sum_sq[j] += (r.fine.ct_to_camera * ct.tre_targets[j] - truth * ct.tre_targets[j]).squaredNorm();
-    const std::vector<double> sigma = point_sigmas(r.noise, m.model.target, r.face_points, r.fine);
-    const Matrix6 cov = predicted_pose_covariance(m.model.target, r.face_points, r.fine, sigma,
-                                                  kept_points_per_patch(r.evidence, ro.verdict, PatchUse::kPoseSpread),
-                                                  point_white_sigmas(r.noise, m.model.target, r.face_points, r.fine));
-    predicted.push_back(spread_at_mm(cov, r.fine.ct_to_camera, ct.tre_targets));
-    // The verdict's seven probes stand for the targets: the same spread within a few per cent.
-    EXPECT_NEAR(r.evidence.predicted_spread_mm / predicted.back(), 1.0, 0.08) << seed;
-  }
-  const double rms = std::sqrt(*std::max_element(sum_sq.begin(), sum_sq.end()) / fits);
-  const double ratio = rms / median(predicted);
-  std::printf("RMS error at the worst target %.3f mm over %d draws, predicted %.3f mm: ratio %.2f\n", rms, fits, median(predicted), ratio);
+  const NoiseDraws& d = noise_draws();
+  ASSERT_GE(d.predicted.size(), 10u);
+  const double ratio = d.rms_worst_mm / median(d.predicted);
+  std::printf("RMS error at the worst target %.3f mm over %zu draws, predicted %.3f mm: ratio %.2f\n", d.rms_worst_mm, d.predicted.size(),
+              median(d.predicted), ratio);
   EXPECT_GT(ratio, 0.8);
   EXPECT_LT(ratio, 1.2);
+}
+
+// The misfit factor's null (VerdictThresholds::cell_chi2_null, 0.6) against the cell chi2 of noise
+// alone. Measured (session 10, docs/verdict.md "The misfit factor's null"): fits from the truth with
+// no misfit score a mean 0.75-0.83 (envelope seeds 1-3, the calibration study's poses bare), at this
+// pose 0.86 (its 24 draws) and 0.77 (these 12). So on a rigid face the factor is ~1.1-1.2 and
+// `precision`'s spread reads the RMS error at ~0.85-0.9 x, not 1 x: a margin kept on purpose,
+// because a null at the measured 0.8 accepts heads stretched anterior-posterior at 2.2-4.8 mm that
+// 0.6 refuses (the verdict study's --scales: 14 accepted >= 2 mm against 7). This catches either
+// drifting: the cells' standard error changed so that noise alone reads a chi2 at or under the null
+// (the margin gone), or far above it (every fit inflated much more than the measured ~0.88 x).
+TEST(Precision, MisfitFactorNullSitsUnderTheChi2OfNoiseAlone) {
+  const NoiseDraws& d = noise_draws();
+  ASSERT_GE(d.cell_chi2.size(), 10u);
+  double mean_chi2 = 0;
+  for (double c : d.cell_chi2) mean_chi2 += c / static_cast<double>(d.cell_chi2.size());
+  const double null = VerdictThresholds{}.cell_chi2_null;
+  const double ratio = d.rms_worst_mm / median(d.precision);
+  std::printf("cell chi2 of noise alone: mean %.2f, median %.2f over %zu draws (null %.2f); RMS error / precision spread %.2f\n", mean_chi2,
+              median(d.cell_chi2), d.cell_chi2.size(), null, ratio);
+  EXPECT_GT(mean_chi2, 1.1 * null);  // a margin of at least 5 % in the factor
+  EXPECT_LT(mean_chi2, 1.1);
+  EXPECT_GT(ratio, 0.7);
+  EXPECT_LT(ratio, 1.1);
 }
 
 }  // namespace
