@@ -265,6 +265,12 @@ struct VerdictThresholds {
   /// Counted by pixels the genuine median is 0.78, but at 0.75-0.8 the misfit scaling let a 2.04 mm
   /// envelope fit and a 2.76 mm occluded study fit through; 0.6 passes none >= 2 mm and keeps the
   /// kept-point count's genuine yield (docs/verdict.md, "Cells count pixels").
+  /// So 0.6 is not the chi2 of noise alone, and is kept as a margin (session 10, measured on the
+  /// calibrated spread: docs/verdict.md, "The misfit factor's null"): fits from the truth with no
+  /// misfit score a mean 0.75-0.83 (0.66 at 1x, 0.85 at 2x); their RMS error over `precision`'s
+  /// spread reads 0.76-0.94 at 0.6, where a null of 0.8 would read 0.88-1.05. But 0.8 accepts 7
+  /// more heads stretched anterior-posterior (2.75-4.84 mm, verdict study --scales), whose cell chi2
+  /// (1.0-1.6) the genuine fits it would gain share (0.64-1.41): no null tells them apart.
   double cell_chi2_null = 0.6;
   /// Shape: a face that is the CT's skin stretched along one face axis (a CT whose slice spacing is
   /// wrong, a different head) refuses when some per-axis scale |s_k - 1| exceeds both shape_scale_z
