@@ -1,12 +1,22 @@
 // Is `precision`'s predicted spread calibrated? (issue 8, docs/verdict.md "What `precision` bounds")
-// Two modes.
+// Three modes.
 //
 // Repeated draws (default): at each of a fixed set of poses (distance, turn, noise, occluders),
 // `--draws K` captures that differ only in their noise seed, each registered from the TRUE pose
 // (RegisterOptions::given_pose: fine's own error, not the coarse stage's). Per pose, at each TRE
 // target: the mean error over the draws (a bias of the fit), the scatter about it, and the
 // predicted standard error (predicted_pose_covariance) at the worst target and at the worst of the
-// verdict's probes. A calibrated model gives RMS error / predicted ~1 at every pose.
+// verdict's probes. A calibrated model gives RMS error / predicted ~1 at every pose; the model's
+// own 5th-95th percentile of that statistic at K draws says how far from 1 chance alone reaches
+// (K = 24: 0.85-1.17), and the errors whitened by each fit's covariance (mean variance 1 when
+// calibrated) use all six directions. `--pose Y,P,MM,X,OCC[,UNIT_MM]` (repeatable) replaces the
+// fixed poses (draw seeds by position in the list); `--model-sigma MM` changes the CT model floor
+// the noise model assumes and `--skin-deform MM` / `--skin-offset MM` give the draws a CT model
+// error (issue 8, session 10: what over-predicts at 1x, docs/verdict.md "The 1x over-prediction").
+//
+// Sigmas (`--sigmas`, the same poses and draws): per incidence bin, the noise model's grazing
+// factor against the simulator's at the same pixels, the depth error the captures hold there, and
+// the fit's residuals over their sigma_i.
 //
 // A class (`--class YAW,PITCH,MM,NOISE,OCCLUDERS --seeds FIRST-LAST`, OCCLUDERS one of none, tube,
 // tube+tape, tube+tape+drape): the captures of those seeds at that pose (the simulator's defaults
@@ -16,13 +26,18 @@
 //
 //   build/bin/facereg_calibration_study [--draws K] [--seed S] [--precision-limit MM] [CT] > calibration.md
 //   build/bin/facereg_calibration_study --class Y,P,MM,X,OCC --seeds A-B [--precision-limit MM] [CT]
+//   build/bin/facereg_calibration_study --sigmas --draws 12 --pose -40,20,680,1,none [CT]
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
 #include <string>
 #include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include "facereg/core/error.hpp"
 #include "facereg/core/select.hpp"
@@ -39,6 +54,13 @@ namespace {
 // here is the same captures as a test's or a probe's of the same seeds.
 using Pose = test::Dress;
 
+// test::describe, with the depth unit when it is not the D415's 1 mm.
+std::string label(const Pose& p) {
+  std::string s = test::describe(p);
+  if (p.depth_scale != 0.001) s += " unit " + std::to_string(p.depth_scale * 1000.0).substr(0, 5) + " mm";
+  return s;
+}
+
 // study::kOccluders level 0-3 on `d`: the tube, + tape, + a drape to the chin.
 Pose with_occluders(Pose d, int level) {
   d.tube = level >= 1;
@@ -51,13 +73,19 @@ struct Args {
   int draws = 12;
   uint64_t seed = 1;
   bool has_class = false;
+  bool sigmas = false;  ///< --sigmas: the per-point sigma against the simulator's, by incidence
   Pose klass{};
   uint64_t first = 0, last = 0;
+  double model_sigma_mm = -1;  ///< --model-sigma: the CT model's error floor the noise model assumes (a diagnostic; < 0 = the head's)
+  double skin_deform_mm = 0, skin_offset_mm = 0;  ///< --skin-deform / --skin-offset: a CT model error in the draws (SimulateOptions)
+  std::vector<Pose> poses;                        ///< --pose (repeatable): the draws' poses instead of kPoses
   std::string ct = study::sample_ct_path();
 };
 
 const char* const kUsage =
-    "usage: facereg_calibration_study [--draws K] [--seed S] [--precision-limit MM] [CT]\n"
+    "usage: facereg_calibration_study [--draws K] [--seed S] [--pose YAW,PITCH,MM,NOISE,OCCLUDERS[,UNIT_MM]]... [--model-sigma MM]\n"
+    "           [--skin-deform MM] [--skin-offset MM] [--precision-limit MM] [CT]\n"
+    "       facereg_calibration_study --sigmas [--draws K] [--pose ...]... [CT]\n"
     "       facereg_calibration_study --class YAW,PITCH,MM,NOISE,OCCLUDERS --seeds FIRST-LAST [--precision-limit MM] [CT]";
 
 int occluder_level(const std::string& name) {
@@ -73,8 +101,9 @@ Pose parse_class(const std::string& text) {
     f.push_back(text.substr(at, comma - at));
     at = comma + 1;
   }
-  if (f.size() != 5) study::usage_error("--class takes YAW,PITCH,MM,NOISE,OCCLUDERS", kUsage);
-  const Pose d{std::atof(f[0].c_str()), std::atof(f[1].c_str()), 0, std::atof(f[2].c_str()), std::atof(f[3].c_str())};
+  if (f.size() != 5 && f.size() != 6) study::usage_error("--class and --pose take YAW,PITCH,MM,NOISE,OCCLUDERS[,DEPTH_UNIT_MM]", kUsage);
+  Pose d{std::atof(f[0].c_str()), std::atof(f[1].c_str()), 0, std::atof(f[2].c_str()), std::atof(f[3].c_str())};
+  if (f.size() == 6) d.depth_scale = std::atof(f[5].c_str()) / 1000.0;  // the depth unit: quantisation's share
   return with_occluders(d, occluder_level(f[4]));
 }
 
@@ -83,9 +112,21 @@ Args parse(int argc, char** argv, VerdictThresholds& verdict) {
   int unused_n = 0;
   study::parse_arguments(argc, argv, kUsage, a.ct, [&](const std::string& s, int& i) {
     if (study::parse_draw_option(argc, argv, i, unused_n, a.seed) || study::parse_precision_limit(argc, argv, i, verdict)) return true;
+    if (s == "--sigmas") {
+      a.sigmas = true;
+      return true;
+    }
     if (i + 1 >= argc) return false;
     if (s == "--draws") {
       a.draws = std::max(2, std::atoi(argv[++i]));
+    } else if (s == "--model-sigma") {
+      a.model_sigma_mm = std::atof(argv[++i]);
+    } else if (s == "--skin-deform") {
+      a.skin_deform_mm = std::atof(argv[++i]);
+    } else if (s == "--skin-offset") {
+      a.skin_offset_mm = std::atof(argv[++i]);
+    } else if (s == "--pose") {
+      a.poses.push_back(parse_class(argv[++i]));
     } else if (s == "--class") {
       a.klass = parse_class(argv[++i]);
       a.has_class = true;
@@ -171,6 +212,74 @@ std::vector<double> model_max_ratios(const Matrix6& cov, const Rigid& ct_to_came
   return out;
 }
 
+// The fit's pose error in predicted_pose_covariance's coordinates: fit = (x -> x + w x x + t) after
+// the truth, in the camera frame.
+Eigen::Matrix<double, 6, 1> pose_error(const Rigid& fit, const Rigid& truth) {
+  const Rigid e = fit * truth.inverse();
+  const Eigen::AngleAxisd aa(e.linear());
+  Eigen::Matrix<double, 6, 1> xi;
+  xi << aa.angle() * aa.axis(), e.translation();
+  return xi;
+}
+
+// Each fit's error whitened by its own predicted covariance (L^-1 xi, cov = L L^T): calibrated, the
+// whitened errors have covariance I in every direction. Their empirical covariance's eigenvalues
+// (about zero), smallest first -- a scale error moves all six, a wrong shape one or two -- and the
+// smallest's direction as a pose motion of one standard error of the mean covariance: rotation
+// (deg, camera axes) and translation at `centre` (mm, camera axes).
+struct Whitened {
+  Eigen::Matrix<double, 6, 1> variances = Eigen::Matrix<double, 6, 1>::Zero();
+  Vec3 rotation_deg = Vec3::Zero(), translation_mm = Vec3::Zero();
+};
+Whitened whitened(const std::vector<Matrix6>& covs, const std::vector<Eigen::Matrix<double, 6, 1>>& errors, const Vec3& centre) {
+  Whitened w;
+  Matrix6 m = Matrix6::Zero(), mean_cov = Matrix6::Zero();
+  int n = 0;
+  for (size_t k = 0; k < covs.size(); ++k) {
+    const Eigen::LLT<Matrix6> llt(covs[k]);
+    if (llt.info() != Eigen::Success) continue;
+    const Eigen::Matrix<double, 6, 1> z = llt.matrixL().solve(errors[k]);
+    m += z * z.transpose();
+    mean_cov += covs[k];
+    ++n;
+  }
+  if (n == 0) return w;
+  const Eigen::SelfAdjointEigenSolver<Matrix6> eig(m / n);
+  w.variances = eig.eigenvalues();
+  const Eigen::LLT<Matrix6> llt(mean_cov / n);
+  const Eigen::Matrix<double, 6, 1> xi = llt.matrixL() * eig.eigenvectors().col(0);
+  w.rotation_deg = xi.head<3>() * 180 / M_PI;
+  w.translation_mm = xi.tail<3>() + xi.head<3>().cross(centre);
+  return w;
+}
+
+// Under the model, the sampling spread of this table's own statistic: `reps` times, one error per
+// fit drawn from that fit's covariance, the RMS over the fits at the worst target over the median
+// predicted spread there. Its 5th and 95th percentiles: a pose's measured RMS / predicted outside
+// them is a miscalibration; inside, K draws cannot tell it from 1 (K = 24: about +-0.2).
+std::pair<double, double> model_rms_ratio_interval(const std::vector<Matrix6>& covs, const std::vector<Rigid>& poses,
+                                                   const std::vector<Vec3>& targets, double predicted, int reps, std::mt19937_64& rng) {
+  std::vector<Eigen::Matrix<double, 6, 6>> chol;
+  for (const Matrix6& c : covs) {
+    const Eigen::LLT<Matrix6> llt(c);
+    if (llt.info() != Eigen::Success) return {0, 0};
+    chol.push_back(llt.matrixL());
+  }
+  std::normal_distribution<double> normal;
+  std::vector<double> ratios;
+  for (int rep = 0; rep < reps; ++rep) {
+    std::vector<double> ss(targets.size(), 0.0);
+    for (size_t k = 0; k < chol.size(); ++k) {
+      Eigen::Matrix<double, 6, 1> z;
+      for (int i = 0; i < 6; ++i) z[i] = normal(rng);
+      const Eigen::Matrix<double, 6, 1> xi = chol[k] * z;
+      for (size_t j = 0; j < targets.size(); ++j) ss[j] += (xi.head<3>().cross(poses[k] * targets[j]) + xi.tail<3>()).squaredNorm();
+    }
+    ratios.push_back(std::sqrt(*std::max_element(ss.begin(), ss.end()) / static_cast<double>(chol.size())) / predicted);
+  }
+  return {quantile(ratios, 0.05), quantile(ratios, 0.95)};
+}
+
 // The poses of the repeated draws: near and far, head-on and turned, 1x and 2x, bare and
 // occluded (the session 8 tail class among them: yaw 30, pitch 20, 670 mm, 2x, tube).
 const Pose kPoses[] = {
@@ -191,19 +300,27 @@ int run_draws(const Args& a, const study::Head& head, const FaceDetector& detect
   const std::vector<Vec3>& targets = head.targets;
   std::printf(
       "| pose | fits | median max TRE | max TRE | RMS error at worst target | bias at worst target | scatter at worst target | "
-      "predicted, worst target | predicted, worst probe | jackknife (median) | RMS / predicted (targets) | RMS / predicted (probes) | max "
-      "TRE / predicted: measured median, 90th, max | the model's median, 90th, 99th, 99.9th |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "predicted, worst target | predicted, worst probe | jackknife (median) | RMS / predicted (targets) | the model's 5th-95th of it | "
+      "RMS / predicted (probes) | max "
+      "TRE / predicted: measured median, 90th, max | the model's median, 90th, 99th, 99.9th | noise scale: measured, used (median) | "
+      "noise patch scale (median) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   int pose_index = 0;
-  for (const Pose& p : kPoses) {
+  const std::vector<Pose> poses = a.poses.empty() ? std::vector<Pose>(std::begin(kPoses), std::end(kPoses)) : a.poses;
+  for (const Pose& p : poses) {
     std::vector<std::vector<Vec3>> err;  // [draw][target]
-    std::vector<double> max_tre, pred_t, pred_p, jackknife, model, measured;
+    std::vector<double> max_tre, pred_t, pred_p, jackknife, model, measured, raw_scale, used_scale, patch_scale;
+    std::vector<Matrix6> covs;
+    std::vector<Rigid> fitted;
+    std::vector<Eigen::Matrix<double, 6, 1>> errors;
     std::mt19937_64 mc(7);
     for (int k = 0; k < a.draws; ++k) {
       Simulation sim;
       try {
-        sim = simulate(head.skin,
-                       test::dressed(p, a.seed * 1000003ull + 1000ull * static_cast<uint64_t>(pose_index) + static_cast<uint64_t>(k)));
+        SimulateOptions so = test::dressed(p, a.seed * 1000003ull + 1000ull * static_cast<uint64_t>(pose_index) + static_cast<uint64_t>(k));
+        so.skin_deform_mm = a.skin_deform_mm;
+        so.skin_offset_mm = a.skin_offset_mm;
+        sim = simulate(head.skin, so);
       } catch (const InputError&) {
         continue;
       }
@@ -213,6 +330,9 @@ int run_draws(const Args& a, const study::Head& head, const FaceDetector& detect
       const study::Scored s = study::register_and_score(head.model, targets, sim, truth, detector, o);
       if (!s.has_fine || !s.r.fine.converged) continue;
       const Matrix6 cov = covariance_of(head.model, s.r, options.verdict);
+      covs.push_back(cov);
+      fitted.push_back(s.r.fine.ct_to_camera);
+      errors.push_back(pose_error(s.r.fine.ct_to_camera, truth));
       std::vector<Vec3> e;
       for (const Vec3& t : targets) e.push_back(s.r.fine.ct_to_camera * t - truth * t);
       err.push_back(std::move(e));
@@ -221,6 +341,9 @@ int run_draws(const Args& a, const study::Head& head, const FaceDetector& detect
       pred_p.push_back(spread_at_mm(cov, s.r.fine.ct_to_camera, head.model.probes));
       jackknife.push_back(s.r.evidence.tre_spread_mm);
       measured.push_back(s.tre.max_mm / pred_t.back());
+      raw_scale.push_back(s.r.noise.measured_scale);
+      used_scale.push_back(s.r.noise.scale);
+      patch_scale.push_back(s.r.evidence.noise_patch_scale);
       for (double x : model_max_ratios(cov, s.r.fine.ct_to_camera, targets, 500, mc)) model.push_back(x);
     }
     ++pose_index;
@@ -241,13 +364,111 @@ int run_draws(const Args& a, const study::Head& head, const FaceDetector& detect
       scatter = std::max(scatter, std::sqrt(sc / (k - 1)));
     }
     const double pt = median(pred_t), pp = median(pred_p);
+    const auto [lo, hi] = model_rms_ratio_interval(covs, fitted, targets, pt, 400, mc);
+    Vec3 centre = Vec3::Zero();
+    for (const Vec3& t : targets) centre += fitted.front() * t / static_cast<double>(targets.size());
+    const Whitened wh = whitened(covs, errors, centre);
+    const Eigen::Matrix<double, 6, 1>& wv = wh.variances;
     std::printf(
-        "| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %.2f | %.2f, %.2f, "
-        "%.2f | %.2f, %.2f, %.2f, %.2f |\n",
-        test::describe(p).c_str(), err.size(), median(max_tre), *std::max_element(max_tre.begin(), max_tre.end()), rms, bias, scatter, pt,
-        pp, median(jackknife), rms / pt, rms / pp, median(measured), quantile(measured, 0.9),
+        "| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %.2f-%.2f | %.2f | %.2f, %.2f, "
+        "%.2f | %.2f, %.2f, %.2f, %.2f | %.2f, %.2f | %.2f | %.2f: %.2f %.2f %.2f %.2f %.2f %.2f | (%+.3f %+.3f %+.3f), (%+.3f %+.3f "
+        "%+.3f) |\n",
+        label(p).c_str(), err.size(), median(max_tre), *std::max_element(max_tre.begin(), max_tre.end()), rms, bias, scatter, pt, pp,
+        median(jackknife), rms / pt, lo, hi, rms / pp, median(measured), quantile(measured, 0.9),
         *std::max_element(measured.begin(), measured.end()), median(model), quantile(model, 0.9), quantile(model, 0.99),
-        quantile(model, 0.999));
+        quantile(model, 0.999), median(raw_scale), median(used_scale), median(patch_scale), wv.mean(), wv[0], wv[1], wv[2], wv[3], wv[4],
+        wv[5], wh.rotation_deg.x(), wh.rotation_deg.y(), wh.rotation_deg.z(), wh.translation_mm.x(), wh.translation_mm.y(),
+        wh.translation_mm.z());
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
+// --sigmas: per incidence bin (the model's, from the CT normal fine matched under the true pose),
+// over the fit's matched points of `draws` captures per pose: the model's grazing factor and the
+// simulator's (its own rendered normal at the point's pixel), the depth error the capture holds
+// there (captured - rendered z, quantisation taken out, over the datasheet sigma_z: the grazing
+// factor the sensor really applied), the fit's residual over its sigma_i (1.4826 MAD: what the
+// verdict's noise_ratio reads), and each bin's share of the pose information (trace of the
+// rotation block of sum J J^T / sigma_i^2).
+int run_sigmas(const Args& a, const study::Head& head, const FaceDetector& detector, const RegisterOptions& options) {
+  const double edges[] = {0, 20, 40, 50, 60, 65, 70, 75, 90};
+  constexpr int kBins = 8;
+  std::printf(
+      "| pose | incidence (deg) | points | model grazing | simulator grazing | depth error / datasheet sigma_z | residual / sigma_i (MAD) "
+      "| "
+      "residual RMS / sigma_i | share of the information |\n|---|---|---|---|---|---|---|---|---|\n");
+  const std::vector<Pose> poses = a.poses.empty() ? std::vector<Pose>(std::begin(kPoses), std::end(kPoses)) : a.poses;
+  int pose_index = 0;
+  for (const Pose& p : poses) {
+    struct Bin {
+      double model_g = 0, sim_g = 0, err2_over = 0, info = 0, res2 = 0;
+      std::vector<double> res;
+      size_t n = 0;
+    };
+    std::array<Bin, kBins> bins{};
+    double info_all = 0;
+    for (int k = 0; k < a.draws; ++k) {
+      const SimulateOptions so =
+          test::dressed(p, a.seed * 1000003ull + 1000ull * static_cast<uint64_t>(pose_index) + static_cast<uint64_t>(k));
+      Simulation sim;
+      try {
+        sim = simulate(head.skin, so);
+      } catch (const InputError&) {
+        continue;
+      }
+      const Rigid& truth = sim.scene.pose.ct_to_camera;
+      RegisterOptions o = options;
+      o.given_pose = truth;
+      const study::Scored s = study::register_and_score(head.model, head.targets, sim, truth, detector, o);
+      if (!s.has_fine) continue;
+      const Registration& r = s.r;
+      const SimulatedScene& sc = sim.scene;
+      const double unit = so.depth_scale * 1000.0;
+      const Mat3 rot = r.fine.ct_to_camera.linear();
+      for (size_t i = 0; i < r.face_points.size() && i < r.fine.match.size(); ++i) {
+        const int m = r.fine.match[i];
+        if (m < 0 || i >= r.fine.point_sigma_mm.size() || !(r.fine.point_sigma_mm[i] > 0)) continue;
+        const Vec3& x = r.face_points[i];
+        const Vec3 n = rot * head.model.target.normals[m].cast<double>();
+        const double cos_model = std::max(std::abs(n.dot(x)) / (x.norm() * n.norm()), 1e-3);
+        const double inc = std::acos(std::min(1.0, cos_model)) * 180 / M_PI;
+        const Eigen::Vector2d uv = sc.camera.project(x);
+        const int px = static_cast<int>(std::lround(uv.x())), py = static_cast<int>(std::lround(uv.y()));
+        if (px < 0 || py < 0 || px >= sc.camera.width || py >= sc.camera.height) continue;
+        const Vec3 ray = sc.camera.unproject(px, py, 1.0).normalized();
+        const double cos_sim = std::max(1e-6, -static_cast<double>(sc.normal(px, py).cast<double>().dot(ray)));
+        const double z_true = sc.depth(px, py);
+        const double z_seen = sim.frames[0].depth(px, py) * unit;
+        const double sd = d415_depth_rms_mm(z_true, so);
+        int b = 0;
+        while (b + 1 < kBins && inc >= edges[b + 1]) ++b;
+        Bin& bin = bins[b];
+        const double sigma = r.fine.point_sigma_mm[i];
+        ++bin.n;
+        bin.model_g += std::min(1.0 / cos_model, r.noise.grazing_cap);
+        bin.sim_g += std::min(1.0 / cos_sim, so.grazing_noise_cap);
+        bin.err2_over += ((z_seen - z_true) * (z_seen - z_true) - unit * unit / 12) / (sd * sd);
+        const double res = r.fine.residual_mm[i] / sigma;
+        bin.res.push_back(res);
+        bin.res2 += res * res;
+        const double w = x.cross(n).squaredNorm() / (sigma * sigma);
+        bin.info += w;
+        info_all += w;
+      }
+    }
+    ++pose_index;
+    for (int b = 0; b < kBins; ++b) {
+      Bin& bin = bins[b];
+      if (bin.n == 0) continue;
+      const double n = static_cast<double>(bin.n);
+      const double med = median(bin.res);
+      std::vector<double> dev;
+      for (double v : bin.res) dev.push_back(std::abs(v - med));
+      std::printf("| %s | %.0f-%.0f | %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.3f |\n", label(p).c_str(), edges[b], edges[b + 1], bin.n,
+                  bin.model_g / n, bin.sim_g / n, std::sqrt(std::max(0.0, bin.err2_over / n)), 1.4826 * median(dev),
+                  std::sqrt(bin.res2 / n), info_all > 0 ? bin.info / info_all : 0.0);
+    }
     std::fflush(stdout);
   }
   return 0;
@@ -259,7 +480,9 @@ int run(int argc, char** argv) {
   RegisterOptions options;
   const Args args = parse(argc, argv, options.verdict);
   const FaceDetector detector;
-  const study::Head head = study::load_head(args.ct, detector);
+  study::Head head = study::load_head(args.ct, detector);
+  if (args.model_sigma_mm >= 0) head.model.model_sigma_mm = args.model_sigma_mm;
+  if (args.sigmas) return run_sigmas(args, head, detector, options);
   return args.has_class ? run_class(args, head, detector, options) : run_draws(args, head, detector, options);
 }
 
