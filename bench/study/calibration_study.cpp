@@ -296,6 +296,33 @@ const Pose kPoses[] = {
     with_occluders({-15, 15, 0, 700, 2}, 3),
 };
 
+// Draw k of the pose_index-th pose `p`: the simulator's options (with the CT model error asked
+// for), the capture, and its fit from the true pose (fine's own error). ok = false: the simulator
+// refused the pose.
+struct Draw {
+  SimulateOptions options;
+  Simulation sim;
+  study::Scored scored;
+  bool ok = false;
+};
+Draw draw_from_truth(const Args& a, const study::Head& head, const Pose& p, int pose_index, int k, const FaceDetector& detector,
+                     const RegisterOptions& options) {
+  Draw d;
+  d.options = test::dressed(p, a.seed * 1000003ull + 1000ull * static_cast<uint64_t>(pose_index) + static_cast<uint64_t>(k));
+  d.options.skin_deform_mm = a.skin_deform_mm;
+  d.options.skin_offset_mm = a.skin_offset_mm;
+  try {
+    d.sim = simulate(head.skin, d.options);
+  } catch (const InputError&) {
+    return d;
+  }
+  RegisterOptions o = options;
+  o.given_pose = d.sim.scene.pose.ct_to_camera;
+  d.scored = study::register_and_score(head.model, head.targets, d.sim, d.sim.scene.pose.ct_to_camera, detector, o);
+  d.ok = true;
+  return d;
+}
+
 int run_draws(const Args& a, const study::Head& head, const FaceDetector& detector, const RegisterOptions& options) {
   const std::vector<Vec3>& targets = head.targets;
   std::printf(
@@ -315,19 +342,10 @@ int run_draws(const Args& a, const study::Head& head, const FaceDetector& detect
     std::vector<Eigen::Matrix<double, 6, 1>> errors;
     std::mt19937_64 mc(7);
     for (int k = 0; k < a.draws; ++k) {
-      Simulation sim;
-      try {
-        SimulateOptions so = test::dressed(p, a.seed * 1000003ull + 1000ull * static_cast<uint64_t>(pose_index) + static_cast<uint64_t>(k));
-        so.skin_deform_mm = a.skin_deform_mm;
-        so.skin_offset_mm = a.skin_offset_mm;
-        sim = simulate(head.skin, so);
-      } catch (const InputError&) {
-        continue;
-      }
-      const Rigid& truth = sim.scene.pose.ct_to_camera;
-      RegisterOptions o = options;
-      o.given_pose = truth;
-      const study::Scored s = study::register_and_score(head.model, targets, sim, truth, detector, o);
+      const Draw d = draw_from_truth(a, head, p, pose_index, k, detector, options);
+      if (!d.ok) continue;
+      const Rigid& truth = d.sim.scene.pose.ct_to_camera;
+      const study::Scored& s = d.scored;
       if (!s.has_fine || !s.r.fine.converged) continue;
       const Matrix6 cov = covariance_of(head.model, s.r, options.verdict);
       covs.push_back(cov);
@@ -409,18 +427,11 @@ int run_sigmas(const Args& a, const study::Head& head, const FaceDetector& detec
     std::array<Bin, kBins> bins{};
     double info_all = 0;
     for (int k = 0; k < a.draws; ++k) {
-      const SimulateOptions so =
-          test::dressed(p, a.seed * 1000003ull + 1000ull * static_cast<uint64_t>(pose_index) + static_cast<uint64_t>(k));
-      Simulation sim;
-      try {
-        sim = simulate(head.skin, so);
-      } catch (const InputError&) {
-        continue;
-      }
-      const Rigid& truth = sim.scene.pose.ct_to_camera;
-      RegisterOptions o = options;
-      o.given_pose = truth;
-      const study::Scored s = study::register_and_score(head.model, head.targets, sim, truth, detector, o);
+      const Draw d = draw_from_truth(a, head, p, pose_index, k, detector, options);
+      if (!d.ok) continue;
+      const SimulateOptions& so = d.options;
+      const Simulation& sim = d.sim;
+      const study::Scored& s = d.scored;
       if (!s.has_fine) continue;
       const Registration& r = s.r;
       const SimulatedScene& sc = sim.scene;
