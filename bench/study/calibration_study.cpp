@@ -77,14 +77,15 @@ struct Args {
   Pose klass{};
   uint64_t first = 0, last = 0;
   double model_sigma_mm = -1;  ///< --model-sigma: the CT model's error floor the noise model assumes (a diagnostic; < 0 = the head's)
-  double skin_deform_mm = 0, skin_offset_mm = 0;  ///< --skin-deform / --skin-offset: a CT model error in the draws (SimulateOptions)
-  std::vector<Pose> poses;                        ///< --pose (repeatable): the draws' poses instead of kPoses
+  /// --skin-deform / --skin-offset / --skin-wavelength: a CT model error in the draws (SimulateOptions; wavelength 0: the simulator's)
+  double skin_deform_mm = 0, skin_offset_mm = 0, skin_wavelength_mm = 0;
+  std::vector<Pose> poses;  ///< --pose (repeatable): the draws' poses instead of kPoses
   std::string ct = study::sample_ct_path();
 };
 
 const char* const kUsage =
     "usage: facereg_calibration_study [--draws K] [--seed S] [--pose YAW,PITCH,MM,NOISE,OCCLUDERS[,UNIT_MM]]... [--model-sigma MM]\n"
-    "           [--skin-deform MM] [--skin-offset MM] [--precision-limit MM] [CT]\n"
+    "           [--skin-deform MM [--skin-wavelength MM]] [--skin-offset MM] [--precision-limit MM] [CT]\n"
     "       facereg_calibration_study --sigmas [--draws K] [--pose ...]... [CT]\n"
     "       facereg_calibration_study --class YAW,PITCH,MM,NOISE,OCCLUDERS --seeds FIRST-LAST [--precision-limit MM] [CT]";
 
@@ -123,6 +124,8 @@ Args parse(int argc, char** argv, VerdictThresholds& verdict) {
       a.model_sigma_mm = std::atof(argv[++i]);
     } else if (s == "--skin-deform") {
       a.skin_deform_mm = std::atof(argv[++i]);
+    } else if (s == "--skin-wavelength") {
+      a.skin_wavelength_mm = std::atof(argv[++i]);
     } else if (s == "--skin-offset") {
       a.skin_offset_mm = std::atof(argv[++i]);
     } else if (s == "--pose") {
@@ -311,6 +314,7 @@ Draw draw_from_truth(const Args& a, const study::Head& head, const Pose& p, int 
   d.options = test::dressed(p, a.seed * 1000003ull + 1000ull * static_cast<uint64_t>(pose_index) + static_cast<uint64_t>(k));
   d.options.skin_deform_mm = a.skin_deform_mm;
   d.options.skin_offset_mm = a.skin_offset_mm;
+  if (a.skin_wavelength_mm > 0) d.options.skin_deform_wavelength_mm = a.skin_wavelength_mm;
   try {
     d.sim = simulate(head.skin, d.options);
   } catch (const InputError&) {
