@@ -51,7 +51,10 @@ void BM_SurfaceSearchTurnsDerived(benchmark::State& state) { search_repeatedly(s
 BENCHMARK(BM_SurfaceSearchTurnsDerived)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The search's starts alone, on one thread: the capture's head and fronts, the 165 turns' fronts
-// (/1 read from the model, /0 derived afresh) and a token round (10 points, 1 ICP iteration).
+// (/1 read from the model, /0 derived afresh) and a token round (10 points, 1 ICP iteration). /2
+// reads them from the model as /1 does, its target without its key (FineTarget::key = 0): the
+// search then hashes the target's points and normals to check the cache, as every search did
+// before the key was kept with the target.
 void BM_SurfaceSearchStarts(benchmark::State& state) {
   const Sample& s = sample();
   const Turned& t = turned();
@@ -59,9 +62,19 @@ void BM_SurfaceSearchStarts(benchmark::State& state) {
   o.threads = 1;
   o.rounds = {{10, 1, 1}};
   if (state.range(0)) o.turns = s.model.search_turns.get();
-  for (auto _ : state) benchmark::DoNotOptimize(surface_search(s.model.target, s.model.region.frame, t.points, o));
+  FineTarget target = s.model.target;
+  if (state.range(0) == 2) target.key = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(surface_search(target, s.model.region.frame, t.points, o));
 }
-BENCHMARK(BM_SurfaceSearchStarts)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SurfaceSearchStarts)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The key itself (fine_target_key: FNV-1a over the target's points and normals), what /2 above
+// pays per search and make_fine_target once.
+void BM_FineTargetKey(benchmark::State& state) {
+  const Sample& s = sample();
+  for (auto _ : state) benchmark::DoNotOptimize(fine_target_key(s.model.target));
+}
+BENCHMARK(BM_FineTargetKey)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 // What the model's preparation pays for that (make_ct_model), on 1 and 2 threads.
 void BM_PrepareSurfaceSearchTurns(benchmark::State& state) {

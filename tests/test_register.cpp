@@ -258,7 +258,8 @@ TEST(Register, FarTurnedHeadsRegisterBySurfaceSearch) {
 // The search's turns prepared once on the CT model (CtModel::search_turns, which register_capture
 // hands the search) give the same result as the turns derived afresh for each capture, bit for
 // bit: far turned, rolled, near and far, 2x noise, a tube and tape, a drape. Turns the model was
-// not prepared for (as many, turned 1 deg further) are derived afresh, not read from it.
+// not prepared for (as many, turned 1 deg further), or prepared for another target, are derived
+// afresh, not read from it.
 TEST(Register, PreparedSearchTurnsGiveTheSamePosesBitForBit) {
   const auto& s = shared();
   const auto& ct = test::prepared_ct();
@@ -294,6 +295,29 @@ TEST(Register, PreparedSearchTurnsGiveTheSamePosesBitForBit) {
     const SurfaceSearchResult e = surface_search(s.model.target, s.model.region.frame, pts, other_derived);
     EXPECT_TRUE(c.ct_to_camera.matrix() == e.ct_to_camera.matrix()) << test::describe(d);
     EXPECT_EQ(c.score, e.score) << test::describe(d);
+    // The key is the target's own (FineTarget::key, kept since make_fine_target): turns prepared
+    // on another target -- the same skin 5 mm to the left, as many points -- are not read for this
+    // one (a read would start every turn 5 mm off); a target without its key is hashed on the
+    // search and still reads the model's turns.
+    PointCloud moved;
+    for (size_t i = 0; i < s.model.target.size(); ++i) {
+      moved.points.push_back(s.model.target.points[i].cast<double>() + Vec3(5, 0, 0));
+      moved.normals.push_back(s.model.target.normals[i].cast<double>());
+    }
+    const FineTarget other = make_fine_target(moved);
+    ASSERT_NE(other.key, s.model.target.key);
+    EXPECT_EQ(s.model.target.key, fine_target_key(s.model.target));
+    const auto other_turns = prepare_surface_search_turns(other, s.model.region.frame);
+    SurfaceSearchOptions foreign = derived;
+    foreign.turns = other_turns.get();
+    const SurfaceSearchResult f = surface_search(s.model.target, s.model.region.frame, pts, foreign);
+    EXPECT_TRUE(a.ct_to_camera.matrix() == f.ct_to_camera.matrix()) << test::describe(d);
+    EXPECT_EQ(a.score, f.score) << test::describe(d);
+    FineTarget keyless = s.model.target;
+    keyless.key = 0;
+    const SurfaceSearchResult k = surface_search(keyless, s.model.region.frame, pts, prepared);
+    EXPECT_TRUE(b.ct_to_camera.matrix() == k.ct_to_camera.matrix()) << test::describe(d);
+    EXPECT_EQ(b.score, k.score) << test::describe(d);
   }
 }
 

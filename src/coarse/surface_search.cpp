@@ -9,6 +9,7 @@
 #include <thread>
 #include <unordered_map>
 
+#include "../core/fnv1a.hpp"
 #include "facereg/core/parallel.hpp"
 #include "facereg/core/select.hpp"
 
@@ -340,26 +341,19 @@ std::vector<Hypothesis> make_turns(const FaceFrame& frame, const SurfaceSearchOp
 // A target point faces the camera under a turn: its normal points toward the camera.
 bool facing_camera(const Vec3& depth_row, const Vec3f& normal) { return depth_row.dot(normal.cast<double>()) < -0.3; }
 
-// What SurfaceSearchTurns was built from: the target's points and normals, the frame's axes and
-// the turns' angles (FNV-1a over their bytes).
+// What SurfaceSearchTurns was built from: the target (its points and normals: FineTarget::key,
+// hashed once when the target was made, so that checking a cache on every search costs nothing),
+// the frame's axes and the turns' angles (FNV-1a over their bytes). A target without a key (not
+// from make_fine_target) is hashed here: a cache of another model is still never read.
 uint64_t turns_key(const FineTarget& target, const FaceFrame& frame, const SurfaceSearchOptions& o) {
-  uint64_t key = 1469598103934665603ull;
-  auto add = [&key](const void* data, size_t bytes) {
-    const auto* b = static_cast<const unsigned char*>(data);
-    for (size_t i = 0; i < bytes; ++i) key = (key ^ b[i]) * 1099511628211ull;
-  };
-  auto add_all = [&add](const auto& v) {
-    const size_t n = v.size();
-    add(&n, sizeof n);
-    if (n) add(v.data(), n * sizeof(v[0]));
-  };
-  add_all(target.points);
-  add_all(target.normals);
-  add(frame.axes.data(), sizeof(double) * 9);
-  add_all(o.yaw_deg);
-  add_all(o.pitch_deg);
-  add_all(o.roll_deg);
-  return key;
+  Fnv1a key;
+  const uint64_t target_key = target.key ? target.key : fine_target_key(target);
+  key.add(&target_key, sizeof target_key);
+  key.add(frame.axes.data(), sizeof(double) * 9);
+  key.add_all(o.yaw_deg);
+  key.add_all(o.pitch_deg);
+  key.add_all(o.roll_deg);
+  return key.value;
 }
 
 // The CT target points of the forehead (above the brows) and the nose (dorsum to tip): rigid,

@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "../core/fnv1a.hpp"
+
 namespace facereg {
 
 FineTarget make_fine_target(const PointCloud& ct_skin) {
@@ -17,7 +19,15 @@ FineTarget make_fine_target(const PointCloud& ct_skin) {
     t.normals.push_back(ct_skin.normals[i].normalized().cast<float>());
   }
   t.index = std::make_shared<const PointIndex>(t.points);
+  t.key = fine_target_key(t);
   return t;
+}
+
+uint64_t fine_target_key(const FineTarget& target) {
+  Fnv1a h;
+  h.add_all(target.points);
+  h.add_all(target.normals);
+  return h.value ? h.value : 1;  // 0 means "not computed"
 }
 
 FineResult fine_register(const FineTarget& target, const std::vector<Vec3>& camera_points, const Rigid& initial_ct_to_camera,

@@ -67,7 +67,9 @@ struct SurfaceSearchOptions {
   /// (the others wait). The result does not depend on it unless it stops the search.
   const std::atomic<int>* gate = nullptr;
   /// When set and built for this target, frame and turns (prepare_surface_search_turns), the
-  /// turns' CT side is read from it instead of derived again: the same result, bit for bit.
+  /// turns' CT side is read from it instead of derived again: the same result, bit for bit. Checked
+  /// on every search by its key (the target's own, FineTarget::key, with the frame and the turns):
+  /// a cache of another model is derived afresh, not read.
   const SurfaceSearchTurns* turns = nullptr;
 };
 
@@ -90,7 +92,7 @@ struct SurfaceSearchTurns {
     Vec3 centre = Vec3::Zero();  ///< of the facing points, turned
     double reach = 0;            ///< the largest |turned point|, mm
   };
-  uint64_t key = 0;         ///< of the target, the frame's axes and the turns it was built for
+  uint64_t key = 0;         ///< of the target (FineTarget::key), the frame's axes and the turns it was built for
   std::vector<Turn> turns;  ///< yaw-major, as SurfaceSearchOptions lists them
 };
 

@@ -5,6 +5,7 @@
 /// once into a FineTarget and reused for every capture. @file
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -19,11 +20,18 @@ struct FineTarget {
   std::vector<Vec3f> points;                ///< CT skin, LPS mm
   std::vector<Vec3f> normals;               ///< outward unit normals
   std::shared_ptr<const PointIndex> index;  ///< over `points`; shared: copies of a target are cheap
+  /// fine_target_key of `points` and `normals`, computed once by make_fine_target (0: not computed),
+  /// so that a cache built on the target (SurfaceSearchTurns) is checked against it for free. Like
+  /// `index`, it is of the points as built: a target whose points or normals change needs both anew.
+  uint64_t key = 0;
   size_t size() const { return points.size(); }
 };
 
 /// `ct_skin` must carry normals. Throws std::invalid_argument otherwise.
 FineTarget make_fine_target(const PointCloud& ct_skin);
+
+/// FNV-1a over the target's points and normals (their bytes and counts): never 0.
+uint64_t fine_target_key(const FineTarget& target);
 
 struct FineOptions {
   int max_iterations = 40;

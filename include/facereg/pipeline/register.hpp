@@ -34,7 +34,9 @@ struct CtModel {
   FineTarget target;         ///< skin samples of the region (+ margin) with normals, KD-tree built
   std::vector<Vec3> probes;  ///< points inside the head where the verdict gauges the TRE (interior_probe_points)
   /// The surface search's turns on this target (default turns), prepared once: each search reads
-  /// them instead of deriving them again (the same poses; surface_search.hpp). Shared by copies.
+  /// them instead of deriving them again (the same poses; surface_search.hpp), once their key
+  /// matches the target's (FineTarget::key, kept in `target` since make_fine_target: the check is
+  /// free, and turns of another model are never read). Shared by copies.
   std::shared_ptr<const SurfaceSearchTurns> search_turns;
   double iso_hu = 0;     ///< skin iso-value, volume units (NaN when unknown, e.g. from a cached model)
   std::string modality;  ///< "CT" or "MR" (DICOM tag, else the histogram's guess); empty when unknown
