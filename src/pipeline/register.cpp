@@ -214,9 +214,7 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
                             model.probes, point_white_sigmas(reg.noise, model.target, face, reg.fine));
     reg.evidence.tre_spread_mm = reg.stability.tre_spread_mm;
     reg.evidence.predicted_spread_mm = reg.stability.predicted_spread_mm;
-    const ShapeScale shape = shape_scale(model.target, model.region.frame, face, reg.fine, sigma,
-                                         kept_points_per_patch(reg.evidence, o.verdict, PatchUse::kMisfit));
-    record_shape_scale(shape, face, reg.fine, reg.evidence);
+    gather_shape_scale(model.target, model.region.frame, face, reg.fine, sigma, o.verdict, reg.evidence);
   }
   const Verdict v = decide(reg.evidence, o.verdict);
   reg.timing.verdict_s += since(t);

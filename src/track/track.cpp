@@ -63,12 +63,9 @@ void Tracker::track(const Capture& cap, const PreparedFrame& prepared, TrackFram
   // The shape rule as the full verdict has it: a linear fit over the kept points (a few ms against
   // fine's tens; docs/benchmarks.md), so a tracked head is never judged on a weaker verdict than its
   // first frame was.
-  if (out.fine.converged && !crop.points.empty()) {
-    const ShapeScale shape =
-        shape_scale(model_.target, model_.region.frame, crop.points, out.fine, point_sigmas(noise_, model_.target, crop.points, out.fine),
-                    kept_points_per_patch(out.evidence, light_, PatchUse::kMisfit));
-    record_shape_scale(shape, crop.points, out.fine, out.evidence);
-  }
+  if (out.fine.converged && !crop.points.empty())
+    gather_shape_scale(model_.target, model_.region.frame, crop.points, out.fine,
+                       point_sigmas(noise_, model_.target, crop.points, out.fine), light_, out.evidence);
   const Verdict v = decide(out.evidence, light_);
   out.ok = v.ok;
   out.rule = v.rule;

@@ -103,4 +103,10 @@ void record_shape_scale(const ShapeScale& shape, const std::vector<Vec3>& camera
   e.face_range_mm = n ? (sum / static_cast<double>(n)).norm() : 0.0;
 }
 
+void gather_shape_scale(const FineTarget& target, const FaceFrame& frame, const std::vector<Vec3>& camera_points, const FineResult& fine,
+                        const std::vector<double>& sigma_mm, const VerdictThresholds& t, Evidence& e) {
+  const ShapeScale shape = shape_scale(target, frame, camera_points, fine, sigma_mm, kept_points_per_patch(e, t, PatchUse::kMisfit));
+  record_shape_scale(shape, camera_points, fine, e);
+}
+
 }  // namespace facereg

@@ -44,4 +44,12 @@ ShapeScale shape_scale(const FineTarget& target, const FaceFrame& frame, const s
 /// matched camera points' centroid from the camera centre (Evidence::face_range_mm).
 void record_shape_scale(const ShapeScale& shape, const std::vector<Vec3>& camera_points, const FineResult& fine, Evidence& evidence);
 
+/// The shape rule's evidence of a fit, as register_capture and the tracker both gather it:
+/// shape_scale over `camera_points` counted per noise patch as `thresholds` count the misfit
+/// (kept_points_per_patch of `evidence`, PatchUse::kMisfit), stored by record_shape_scale.
+/// `sigma_mm`: each point's sigma, point_sigmas of the fit (register_capture passes those its
+/// predicted spread weighed with, the tracker computes them for it).
+void gather_shape_scale(const FineTarget& target, const FaceFrame& frame, const std::vector<Vec3>& camera_points, const FineResult& fine,
+                        const std::vector<double>& sigma_mm, const VerdictThresholds& thresholds, Evidence& evidence);
+
 }  // namespace facereg
