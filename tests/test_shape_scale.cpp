@@ -6,12 +6,15 @@
 // error reads as (docs/verdict.md, "The camera's depth scale").
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "facereg/evaluate/evaluate.hpp"
 #include "facereg/pipeline/register.hpp"
 #include "facereg/simulate/simulate.hpp"
 #include "facereg/track/track.hpp"
+#include "facereg/verdict/shape_scale.hpp"
 #include "model_fixture.hpp"
 #include "reg_fixture.hpp"
 #include "sim_options.hpp"
@@ -129,6 +132,58 @@ TEST(ShapeScale, DepthScaleErrorIsReadAndItsShiftPredicted) {
   EXPECT_TRUE(plain.ok) << plain.reason;
   EXPECT_FALSE(biased.ok);
   EXPECT_EQ(biased.rule, "depth_scale") << biased.reason;
+}
+
+// The standard errors count the noise as the pose's predicted spread counts it
+// (predicted_pose_covariance): the depth unit's quantisation, white from pixel to pixel, once per
+// point, the rest once per noise patch. Each axis's variance is then a weighted mean of the
+// inliers' c_i = (P (sigma_i^2 - w_i^2) + w_i^2) / (P sigma_i^2) (P points per patch, w_i the white
+// share) times the all-per-patch variance, so its ratio lies in [min c_i, max c_i]; the scales
+// themselves do not change. Frontal at 450 mm in 1 mm units, where the quantisation is a large
+// share of sigma^2, the errors fall; in 0.1 mm units they stay.
+TEST(ShapeScale, QuantisationCountsOncePerPointAsInThePoseSpread) {
+  const auto& s = test::sample_model();
+  const auto& ct = test::prepared_ct();
+  const VerdictThresholds t;
+  for (const double unit : {0.001, 0.0001}) {
+    test::Dress d{0, 0, 0, 450};
+    d.depth_scale = unit;
+    const Registration r = register_capture(s.model, simulate(ct.skin, test::dressed(d, 901)).frames[0], s.detector);
+    ASSERT_TRUE(r.fine.converged) << r.reason;
+    const std::vector<double> sigma = point_sigmas(r.noise, s.model.target, r.face_points, r.fine);
+    const std::vector<double> white = point_white_sigmas(r.noise, s.model.target, r.face_points, r.fine);
+    const double per_patch = kept_points_per_patch(r.evidence, t, PatchUse::kMisfit);
+    const ShapeScale all_per_patch = shape_scale(s.model.target, s.model.region.frame, r.face_points, r.fine, sigma, per_patch);
+    const ShapeScale counted = shape_scale(s.model.target, s.model.region.frame, r.face_points, r.fine, sigma, per_patch, white);
+    double c_min = 1, c_max = 0;
+    for (size_t i = 0; i < sigma.size(); ++i) {
+      if (r.fine.match[i] < 0 || !(std::abs(r.fine.residual_mm[i]) <= 3.0 * sigma[i])) continue;
+      const double var = sigma[i] * sigma[i], w = std::min(var, white[i] * white[i]);
+      const double c = (per_patch * (var - w) + w) / (per_patch * var);
+      c_min = std::min(c_min, c);
+      c_max = std::max(c_max, c);
+    }
+    std::printf(
+        "%s units: %.1f kept points per patch, c %.3f-%.3f; SE %.5f / %.5f / %.5f -> %.5f / %.5f / %.5f, depth scale SE %.5f -> %.5f\n",
+        unit == 0.001 ? "1 mm" : "0.1 mm", per_patch, c_min, c_max, all_per_patch.standard_error.x(), all_per_patch.standard_error.y(),
+        all_per_patch.standard_error.z(), counted.standard_error.x(), counted.standard_error.y(), counted.standard_error.z(),
+        all_per_patch.isotropic_se, counted.isotropic_se);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(r.evidence.shape_scale_se[k], counted.standard_error[k]) << "axis " << k;  // the pipeline counts so
+      EXPECT_NEAR(counted.scale[k], all_per_patch.scale[k], 1e-12) << "axis " << k;
+      const double ratio = std::pow(counted.standard_error[k] / all_per_patch.standard_error[k], 2);
+      EXPECT_GE(ratio, c_min - 1e-9) << "axis " << k;
+      EXPECT_LE(ratio, c_max + 1e-9) << "axis " << k;
+      if (unit == 0.001) {
+        EXPECT_LT(ratio, 0.9) << "axis " << k;  // the quantisation's share at 450 mm
+      } else {
+        EXPECT_GT(ratio, 0.97) << "axis " << k;
+      }
+    }
+    EXPECT_EQ(r.evidence.depth_scale_se, counted.isotropic_se);
+    EXPECT_NEAR(counted.isotropic, all_per_patch.isotropic, 1e-12);
+    EXPECT_LT(counted.isotropic_se, all_per_patch.isotropic_se * (unit == 0.001 ? 0.95 : 1.0 + 1e-12));
+  }
 }
 
 }  // namespace

@@ -209,12 +209,12 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
   if (reg.fine.converged) {
     reg.stability = jackknife_stability(model.target, model.region.frame, face, reg.fine, fo, model.probes);
     const std::vector<double> sigma = point_sigmas(reg.noise, model.target, face, reg.fine);
-    reg.stability.predicted_spread_mm =
-        predicted_spread_mm(model.target, face, reg.fine, sigma, kept_points_per_patch(reg.evidence, o.verdict, PatchUse::kPoseSpread),
-                            model.probes, point_white_sigmas(reg.noise, model.target, face, reg.fine));
+    const std::vector<double> white = point_white_sigmas(reg.noise, model.target, face, reg.fine);
+    reg.stability.predicted_spread_mm = predicted_spread_mm(
+        model.target, face, reg.fine, sigma, kept_points_per_patch(reg.evidence, o.verdict, PatchUse::kPoseSpread), model.probes, white);
     reg.evidence.tre_spread_mm = reg.stability.tre_spread_mm;
     reg.evidence.predicted_spread_mm = reg.stability.predicted_spread_mm;
-    gather_shape_scale(model.target, model.region.frame, face, reg.fine, sigma, o.verdict, reg.evidence);
+    gather_shape_scale(model.target, model.region.frame, face, reg.fine, sigma, white, o.verdict, reg.evidence);
   }
   const Verdict v = decide(reg.evidence, o.verdict);
   reg.timing.verdict_s += since(t);

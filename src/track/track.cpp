@@ -65,7 +65,8 @@ void Tracker::track(const Capture& cap, const PreparedFrame& prepared, TrackFram
   // first frame was.
   if (out.fine.converged && !crop.points.empty())
     gather_shape_scale(model_.target, model_.region.frame, crop.points, out.fine,
-                       point_sigmas(noise_, model_.target, crop.points, out.fine), light_, out.evidence);
+                       point_sigmas(noise_, model_.target, crop.points, out.fine),
+                       point_white_sigmas(noise_, model_.target, crop.points, out.fine), light_, out.evidence);
   const Verdict v = decide(out.evidence, light_);
   out.ok = v.ok;
   out.rule = v.rule;

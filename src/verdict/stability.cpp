@@ -10,6 +10,7 @@
 
 #include "facereg/core/parallel.hpp"
 #include "facereg/core/select.hpp"
+#include "noise_sandwich.hpp"
 
 namespace facereg {
 
@@ -175,10 +176,10 @@ Matrix6 predicted_pose_covariance(const FineTarget& target, const std::vector<Ve
   // n . (x - p) changes by (x x n) . w + n . t. Weighed by 1 / sigma_i^2 (H = J^T W J), the fit's
   // covariance is the sandwich H^-1 (J^T W C W J) H^-1 with C the noise's: its correlated part
   // (stereo noise and, the conservative side, the CT model's smooth error) counts once per
-  // patch of points_per_patch points, its white part (quantisation) once per point. All
-  // correlated (no white sigmas) is points_per_patch x H^-1, as before.
-  const double per_patch = std::max(1.0, points_per_patch);
-  Mat6 info = Mat6::Zero(), meat = Mat6::Zero();
+  // patch of points_per_patch points, its white part (quantisation) once per point
+  // (noise_sandwich.hpp, shared with shape_scale). All correlated (no white sigmas) is
+  // points_per_patch x H^-1, as before.
+  NoiseSandwich<6> fit(points_per_patch);
   const Mat3 rot = fine.ct_to_camera.linear();
   size_t used = 0;
   for (size_t i = 0; i < cam_pts.size() && i < fine.match.size() && i < sigma_mm.size(); ++i) {
@@ -188,19 +189,14 @@ Matrix6 predicted_pose_covariance(const FineTarget& target, const std::vector<Ve
     const Vec3 n = rot * target.normals[m].cast<double>();
     Vec6 j;
     j << x.cross(n), n;
-    const double var = sigma_mm[i] * sigma_mm[i];
-    const double white = i < white_sigma_mm.size() ? std::min(var, white_sigma_mm[i] * white_sigma_mm[i]) : 0.0;
-    const Mat6 jj = j * j.transpose() / var;
-    info += jj;
-    meat += jj * ((per_patch * (var - white) + white) / var);
+    fit.add(j, sigma_mm[i], i < white_sigma_mm.size() ? white_sigma_mm[i] : 0.0);
     ++used;
   }
   const Mat6 unknown = Mat6::Constant(std::numeric_limits<double>::infinity());
   if (used < 6) return unknown;
-  const Eigen::LDLT<Mat6> ldlt(info);
+  const Eigen::LDLT<Mat6> ldlt(fit.info);
   if (ldlt.info() != Eigen::Success) return unknown;
-  const Mat6 inv = ldlt.solve(Mat6::Identity());
-  return inv * meat * inv;
+  return sandwich_covariance(ldlt, fit.meat);
 }
 
 double spread_at_mm(const Matrix6& cov, const Rigid& ct_to_camera, const std::vector<Vec3>& points_ct) {

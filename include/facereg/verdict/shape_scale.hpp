@@ -32,13 +32,16 @@ struct ShapeScale {
 
 /// `fine` is the result on `camera_points` (camera mm); `sigma_mm` each point's expected residual
 /// sigma (point_sigmas); `points_per_patch` how many fitted points share one noise-correlation
-/// patch (>= 1, as predicted_spread_mm). Inliers |r| <= 3 sigma_i, each weighed by 1 / sigma_i^2.
+/// patch (>= 1, as predicted_spread_mm); `white_sigma_mm` the white share of each sigma
+/// (point_white_sigmas; empty = none). Inliers |r| <= 3 sigma_i, each weighed by 1 / sigma_i^2.
 /// The residual's derivative w.r.t. s_k is -n . e_k e_k^T (m - c) (m the matched CT point, c the
 /// centroid of the matched points, e_k the face axis); the standard errors are those of the
-/// Gauss-Newton covariance times points_per_patch. Not measured (scale 1, error 0) with < 9 inliers
-/// or a singular fit.
+/// Gauss-Newton covariance with the noise counted as predicted_pose_covariance counts it: the
+/// correlated share of each sigma_i^2 once per patch, the white share once per point (a sandwich;
+/// no white share: the covariance times points_per_patch). Not measured (scale 1, error 0) with
+/// < 9 inliers or a singular fit.
 ShapeScale shape_scale(const FineTarget& target, const FaceFrame& frame, const std::vector<Vec3>& camera_points, const FineResult& fine,
-                       const std::vector<double>& sigma_mm, double points_per_patch);
+                       const std::vector<double>& sigma_mm, double points_per_patch, const std::vector<double>& white_sigma_mm = {});
 
 /// Stores `shape` in `evidence` (shape_scale, its errors, depth_scale) with the distance of the
 /// matched camera points' centroid from the camera centre (Evidence::face_range_mm).
@@ -47,9 +50,11 @@ void record_shape_scale(const ShapeScale& shape, const std::vector<Vec3>& camera
 /// The shape rule's evidence of a fit, as register_capture and the tracker both gather it:
 /// shape_scale over `camera_points` counted per noise patch as `thresholds` count the misfit
 /// (kept_points_per_patch of `evidence`, PatchUse::kMisfit), stored by record_shape_scale.
-/// `sigma_mm`: each point's sigma, point_sigmas of the fit (register_capture passes those its
-/// predicted spread weighed with, the tracker computes them for it).
+/// `sigma_mm`, `white_sigma_mm`: each point's sigma and its white share, point_sigmas and
+/// point_white_sigmas of the fit (register_capture passes those its predicted spread weighed
+/// with, the tracker computes them for it).
 void gather_shape_scale(const FineTarget& target, const FaceFrame& frame, const std::vector<Vec3>& camera_points, const FineResult& fine,
-                        const std::vector<double>& sigma_mm, const VerdictThresholds& thresholds, Evidence& evidence);
+                        const std::vector<double>& sigma_mm, const std::vector<double>& white_sigma_mm, const VerdictThresholds& thresholds,
+                        Evidence& evidence);
 
 }  // namespace facereg

@@ -271,7 +271,10 @@ struct VerdictThresholds {
   /// standard errors and max_shape_scale_deviation (docs/verdict.md, "A head of the wrong shape").
   /// Genuine fits (envelope seed 1: 317 fits every other rule passed, pipeline and from the truth)
   /// read at most 3.4 standard errors on any axis (95th percentile 2.7: the noise-model errors are
-  /// about right) and |s - 1| <= 0.022; the occluded study's heads stretched 5 % S-I read s_v
+  /// about right) and |s - 1| <= 0.022. Since the quantisation counts once per point (session 10)
+  /// envelope seeds 1-3 read at most 3.5 / 3.8 / 4.0 (95th percentile 2.5-2.7; seed 3's 3.96 with
+  /// |s - 1| 0.010, the nearest past 0.02 at 3.8): z = 4 was set on the old, ~5 % larger errors.
+  /// The occluded study's heads stretched 5 % S-I read s_v
   /// 1.035-1.046 (5-18 standard errors at 1x noise), those 3 % wider s_u 1.016-1.028 (2.7-13.5).
   double shape_scale_z = 4.0;
   double max_shape_scale_deviation = 0.02;
