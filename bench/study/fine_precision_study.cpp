@@ -3,8 +3,9 @@
 // no occluder or a tube, 1x or 2x the D415 noise with a +-30 % texture); for each, the face is
 // cropped under the TRUE pose and fine is run from the true pose with each variant below, so
 // what is measured is the fit's own error (noise), not the coarse stage's. Per variant: the
-// max TRE over the targets inside the head, the noise-predicted spread, and the residual sigma
-// per incidence band (is the point-to-plane noise angle dependent?).
+// max TRE over the targets inside the head, the noise-predicted spread (the quantisation counted
+// once per point, as register_capture counts it), and the residual sigma per incidence band (is the
+// point-to-plane noise angle dependent?).
 //
 //   build/bin/facereg_fine_precision_study [--n N] [--seed S] [--noise X] [CT] > precision.md
 #include <algorithm>
@@ -149,8 +150,11 @@ int run(int argc, char** argv) {
       if (variants[v].fine) variants[v].fine(fo, nm);
       const FineResult f = fine_register(m.target, crop.points, truth, fo);
       const TreStats t = compute_tre(targets, f.ct_to_camera, truth);
-      // The verdict's sigma_i for the per-point fits, the head-on one for one-sigma fits (main's).
+      // The verdict's sigma_i for the per-point fits, the head-on one for one-sigma fits (main's),
+      // and their white shares, counted once per point as register_capture counts them
+      // (predicted_pose_covariance), not once per patch with the rest.
       std::vector<double> sigma = point_sigmas(nm, m.target, crop.points, f);
+      std::vector<double> white = point_white_sigmas(nm, m.target, crop.points, f);
       const Mat3 rot = f.ct_to_camera.linear();
       for (size_t k = 0; k < crop.points.size(); ++k) {
         const double head_on = nm.sigma_mm(crop.points[k].z());
@@ -162,11 +166,14 @@ int run(int argc, char** argv) {
           band[b].push_back(f.residual_mm[k] / head_on);
           model[b].push_back(sigma[k] / head_on);
         }
-        if (!fo.point_sigma_mm) sigma[k] = head_on;
+        if (!fo.point_sigma_mm) {
+          sigma[k] = head_on;
+          white[k] = nm.white_sigma_mm(Vec3(0, 0, crop.points[k].z()), Vec3(0, 0, -1));
+        }
       }
       const double per_patch = noise_patch_px(ro.verdict, cap.camera.fx, PatchUse::kPoseSpread) * static_cast<double>(crop.points.size()) /
                                static_cast<double>(crop.pixels);
-      const double pred = predicted_spread_mm(m.target, crop.points, f, sigma, per_patch, m.probes);
+      const double pred = predicted_spread_mm(m.target, crop.points, f, sigma, per_patch, m.probes, white);
       tally[v].max_tre.push_back(t.max_mm);
       tally[v].predicted.push_back(pred);
       std::printf(" %.2f / %.2f |", t.max_mm, pred);
