@@ -195,6 +195,61 @@ TEST(Precision, DepthQuantisationIsWhiteOnTheFace) {
   }
 }
 
+// Fused frames (session 9 leftover): the mean of n frames in 1 mm units against the mean of the same
+// frames in 0.05 mm units (same seed). The sensor noise dithers each frame's rounding, so the mean
+// keeps unit / sqrt(12 n) of it (measured 1.05-1.12 x that at 1x 450 mm .. 2x 650 mm, n = 5, 10),
+// still white; noise-free frames all round alike and keep the whole unit / sqrt(12). The verdict
+// counts unit / sqrt(12 n) as white (NoiseModel::white_quantisation_mm): never more than measured.
+TEST(Precision, FusedQuantisationIsWhiteAndAveraged) {
+  const Mesh& skin = test::prepared_ct().skin;
+  NoiseModel model;
+  model.depth_unit_mm = 0.125;  // fuse_frames' unit for 1 mm frames
+  model.frame_depth_unit_mm = 1.0;
+  for (const double noise : {1.0, 0.0}) {
+    const int n = 5;
+    SimulateOptions coarse = test::dressed({0, 0, 0, 450, noise}, 9401), fine = coarse;
+    coarse.frames = fine.frames = n;
+    fine.depth_scale = 5e-5;
+    const Capture qa = fuse_frames(simulate(skin, coarse).frames);
+    const Simulation b = simulate(skin, fine);
+    const Capture qb = fuse_frames(b.frames);
+    const int w = qa.depth.width, h = qa.depth.height;
+    std::vector<double> e(static_cast<size_t>(w) * h, std::nan(""));
+    double sum = 0, sum_sq = 0;
+    int count = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        if (b.scene.label(x, y) != static_cast<uint8_t>(SceneLabel::kSkin) || !qa.depth(x, y) || !qb.depth(x, y)) continue;
+        const double v = qa.depth_mm(x, y) - qb.depth_mm(x, y);
+        e[static_cast<size_t>(y) * w + x] = v;
+        sum += v, sum_sq += v * v, ++count;
+      }
+    ASSERT_GT(count, 10000);
+    const double mean = sum / count, rms = std::sqrt(sum_sq / count - mean * mean);
+    double c = 0;
+    int m = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x + 1 < w; ++x) {
+        const double u = e[static_cast<size_t>(y) * w + x], t = e[static_cast<size_t>(y) * w + x + 1];
+        if (std::isnan(u) || std::isnan(t)) continue;
+        c += (u - mean) * (t - mean), ++m;
+      }
+    const double rho = c / m / (rms * rms);
+    model.frames = n;
+    std::printf("%.0fx noise, %d frames fused: quantisation RMS %.3f mm, rho(1,0) %.3f; counted white %.3f mm\n", noise, n, rms, rho,
+                model.white_quantisation_mm());
+    EXPECT_LT(std::abs(rho), 0.1) << noise;
+    EXPECT_LE(model.white_quantisation_mm(), rms) << noise;  // the strict side: never more white than measured
+    if (noise > 0) {
+      EXPECT_NEAR(rms / (1 / std::sqrt(12.0 * n)), 1.08, 0.08);
+    } else {
+      EXPECT_NEAR(rms, 1 / std::sqrt(12.0), 0.01);
+    }
+  }
+  model.frames = 1;
+  EXPECT_DOUBLE_EQ(model.white_quantisation_mm(), 0.125 / std::sqrt(12.0));  // one frame: its own unit, as before
+}
+
 // The predicted spread is a standard error: over repeated noise draws of one capture, fine from the
 // truth, the RMS error at the worst of the 200 TRE targets is what it predicts there. Counted with
 // the cells' 25 px noise patch (the prediction until session 9) it ran 1.35 x short at this pose

@@ -275,6 +275,7 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
   Registration reg;
   reg.noise.depth_unit_mm = cap.depth_scale * 1000.0;
   reg.noise.frames = std::max(1, o.frames);
+  if (reg.noise.frames > 1) reg.noise.frame_depth_unit_mm = o.frame_depth_unit_mm;
   reg.noise.model_sigma_mm = model.model_sigma_mm;
   // The surface search when started beside the depth path (step 1); its gate (SurfaceSearchOptions::gate).
   std::future<SurfaceSearchResult> early_search;
@@ -428,6 +429,7 @@ Registration register_fused(const CtModel& model, const Capture& fused, int fram
   const auto t0 = Clock::now();
   options.frames = frames;
   // What fusing removed is measured against one of the frames alone, not assumed (NoiseModel::set_measured).
+  if (frames > 1) options.frame_depth_unit_mm = first.depth_scale * 1000.0;
   if (frames > 1 && options.measure_noise) options.frame_noise = estimate_depth_noise(first);
   Registration reg = register_capture(model, fused, detector, options);
   reg.timing.total_s = since(t0);

@@ -58,9 +58,17 @@ double NoiseModel::point_sigma_mm(const Vec3& p, const Vec3& n) const {
   return std::sqrt((sz * sz + sq * sq) * i.along_normal * i.along_normal + model_sigma_mm * model_sigma_mm);
 }
 
+double NoiseModel::white_quantisation_mm() const {
+  const double own = depth_unit_mm / std::sqrt(12.0);
+  // The mean of n frames in a coarser unit: the noise dithers each frame's rounding, the mean
+  // keeps 1 / sqrt(n) of it (docs/benchmarks.md, "Fused quantisation").
+  if (frames > 1 && frame_depth_unit_mm > depth_unit_mm) return std::max(own, frame_depth_unit_mm / std::sqrt(12.0 * frames));
+  return own;
+}
+
 double NoiseModel::white_sigma_mm(const Vec3& p, const Vec3& n) const {
   if (!(p.norm() > 0)) return 0;
-  return depth_unit_mm / std::sqrt(12.0) * incidence(p, n).along_normal;
+  return white_quantisation_mm() * incidence(p, n).along_normal;
 }
 
 std::function<double(const Vec3&, const Vec3&)> NoiseModel::point_sigma_function() const {

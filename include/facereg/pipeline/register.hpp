@@ -113,6 +113,8 @@ struct RegisterOptions {
   /// much of a stereo camera's error); not ok = the fused noise against the independent-noise
   /// sqrt(pi / 2n) (NoiseModel::fusion_factor). register_frames fills it.
   DepthNoiseEstimate frame_noise;
+  /// frames > 1: the depth unit of the fused frames (mm; NoiseModel::frame_depth_unit_mm). register_fused fills it.
+  double frame_depth_unit_mm = 0;
   /// Measure the capture's depth noise (depth_noise.hpp) and scale the noise model by it; false =
   /// the datasheet's (scale 1).
   bool measure_noise = true;
@@ -161,8 +163,9 @@ Registration register_frames(const CtModel& model, const std::vector<Capture>& f
                              RegisterOptions options = {});
 
 /// Registers `fused`, the fusion of `frames` frames (fuse_frames; 1: a single frame), with
-/// options.frames = `frames` and, when frames > 1 and measure_noise, the noise of `first` (the
-/// first of those frames alone) as options.frame_noise; timing.total_s includes that measurement.
+/// options.frames = `frames` and, when frames > 1, the depth unit of `first` (the first of those
+/// frames alone) as options.frame_depth_unit_mm and, when measure_noise, its noise as
+/// options.frame_noise; timing.total_s includes that measurement.
 /// For a capture fused already (load_capture); register_frames fuses first.
 Registration register_fused(const CtModel& model, const Capture& fused, int frames, const Capture& first, const FaceDetector& detector,
                             RegisterOptions options = {});

@@ -26,6 +26,9 @@ struct NoiseModel {
   double focal_px = 1004.7;
   double depth_unit_mm = 1.0;  ///< capture depth_scale in mm (quantisation step)
   int frames = 1;              ///< fused frames (fuse_frames: per-pixel mean, flicker left out)
+  /// frames > 1: the depth unit of the frames that were fused (mm; 0 = not known). Their mean
+  /// dithers it: its white part is what white_sigma_mm counts.
+  double frame_depth_unit_mm = 0;
   /// CT skin model error: the iso-surface of a 0.96 x 0.96 x 1.5 mm CT places the skin to ~0.1-0.2 mm.
   double model_sigma_mm = 0.15;
   /// The capture's own sensor noise against the datasheet's (capture/depth_noise.hpp), as used.
@@ -71,9 +74,14 @@ struct NoiseModel {
   double point_sigma_mm(const Vec3& p, const Vec3& n) const;
   /// The depth unit's quantisation alone (unit / sqrt(12)) as point_sigma_mm carries it to the
   /// residual: the part of it that is white, independent from pixel to pixel (|ACF| <= 0.05 at lags
-  /// 1-3 px on simulated faces, docs/verdict.md), where the stereo noise is correlated. Fused frames
-  /// keep it whole here (their mean averages some of it away: the conservative side).
+  /// 1-3 px on simulated faces, docs/verdict.md), where the stereo noise is correlated. Fused
+  /// frames (frame_depth_unit_mm set): the frames' unit / sqrt(12 n), as the mean of n frames whose
+  /// noise dithers it leaves it (measured on the simulator: 1.05-1.12 x that, white; a noise-free
+  /// frame would leave the whole unit / sqrt(12): counting less as white is the strict side), or
+  /// the fused depth's own unit / sqrt(12) when larger.
   double white_sigma_mm(const Vec3& p, const Vec3& n) const;
+  /// The unit / sqrt(12) white_sigma_mm carries to the residual, before the incidence.
+  double white_quantisation_mm() const;
   /// point_sigma_mm as FineOptions::point_sigma_mm takes it (a copy of this model).
   std::function<double(const Vec3&, const Vec3&)> point_sigma_function() const;
 };
