@@ -2,6 +2,7 @@
 // into the noise-free scene (render + invalid masks) and the per-frame sensor model.
 #include <benchmark/benchmark.h>
 
+#include "facereg/capture/stillness.hpp"
 #include "facereg/pipeline/register.hpp"
 #include "facereg/simulate/simulate.hpp"
 #include "facereg/skin/skin.hpp"
@@ -48,5 +49,19 @@ void BM_FuseFrames640x480(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(facereg::fuse_frames(sim.frames));
 }
 BENCHMARK(BM_FuseFrames640x480)->Arg(3)->Arg(5)->Arg(10)->Unit(benchmark::kMillisecond);
+
+// What `register`'s default adds before fusing N frames: the stillness check of frames 1..N-1
+// against frame 0 (load_still_capture; frame 0's samples and normals once).
+void BM_StillnessCheck640x480(benchmark::State& state) {
+  facereg::SimulateOptions o;
+  o.frames = static_cast<int>(state.range(0));
+  o.noise = 2.0;
+  const facereg::Simulation sim = facereg::simulate(skin(), o);
+  for (auto _ : state) {
+    const facereg::StillnessCheck check(sim.frames[0]);
+    for (size_t f = 1; f < sim.frames.size(); ++f) benchmark::DoNotOptimize(check.check(sim.frames[f]));
+  }
+}
+BENCHMARK(BM_StillnessCheck640x480)->Arg(5)->Arg(10)->Unit(benchmark::kMillisecond);
 
 }  // namespace

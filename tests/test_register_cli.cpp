@@ -61,6 +61,34 @@ TEST(RegisterCli, GenuineCaptureRegistersAndEvaluates) {
   EXPECT_LT(e["tre_mm"]["mean"].get<double>(), 0.3);
 }
 
+// Without --frame / --frames a recording's leading still frames are fused (load_still_capture):
+// all six of a still head, each checked against frame 0 in registration.json; --frame 0 reads
+// that frame alone, as before.
+TEST(RegisterCli, StillRecordingIsFusedByDefault) {
+  SimulateOptions so;
+  so.yaw_deg = 10;
+  so.frames = 6;
+  so.seed = 23;
+  const std::string cap = write_sim("register_cli_still", test::prepared_ct().skin, so);
+  const std::string out = test::scratch_dir("register_cli_still_out");
+  auto r = test::run_cli("register --ct-model " + ct_model_dir() + " --capture " + cap + " --out " + out + " --no-report");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = read_json(out + "/registration.json");
+  EXPECT_EQ(j["capture"]["frames_fused"], 6);
+  EXPECT_EQ(j["capture"]["frames_available"], 6);
+  EXPECT_EQ(j["capture"]["fusion_stop"], "capture");
+  ASSERT_EQ(j["capture"]["frame_motion"].size(), 5u);
+  for (const auto& m : j["capture"]["frame_motion"]) EXPECT_TRUE(m["still"].get<bool>()) << m.dump();
+  EXPECT_GT(j["metrics"]["noise_fusion_factor"].get<double>(), 1 / std::sqrt(6.0));  // measured, with its repeating share
+  r = test::run_cli("register --ct-model " + ct_model_dir() + " --capture " + cap + " --out " + out + " --no-report --frame 0");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  j = read_json(out + "/registration.json");
+  EXPECT_EQ(j["capture"]["frames_fused"], 1);
+  EXPECT_EQ(j["capture"]["fusion_stop"], "requested");
+  EXPECT_FALSE(j["capture"].contains("frame_motion"));
+  EXPECT_EQ(j["metrics"]["noise_fusion_factor"], 1.0);
+}
+
 TEST(RegisterCli, WrongPatientExits3WithoutATransform) {
   const auto& ct = test::prepared_ct();
   const Mesh other = warp_head(ct.skin, ct.head_centre, Vec3(1.07, 0.94, 1.05), {ct.nose_tip + Vec3(0, 5, 45)}, 3.0, 12.0);

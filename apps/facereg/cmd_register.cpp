@@ -30,7 +30,8 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 struct RegisterArgs {
   std::string ct, ct_model, capture, out;
   int frame = 0;
-  int frames = 0;  // 0: --frame only
+  bool frame_given = false;  // --frame N: that frame alone
+  int frames = 0;            // --frames N: exactly N; neither: the leading still frames (load_still_capture)
   NavigationArgs nav;
   bool no_report = false;
 };
@@ -110,7 +111,16 @@ nlohmann::json registration_json(const Registration& r, const CtModel& model, co
                   {"kind", loaded.kind},
                   {"frame", loaded.first_frame},
                   {"frames_fused", loaded.frames_fused},
+                  {"frames_available", loaded.frames_available},
+                  {"fusion_stop", loaded.fusion_stop},  // requested, capture, default or motion
+                  {"fusion_stop_detail", loaded.fusion_stop_detail},
                   {"depth_scale", loaded.capture.depth_scale}};
+  if (!loaded.motion.empty()) {  // frames 1, 2, ... against frame 0 (StillnessCheck), the last the one that stopped a "motion"
+    nlohmann::json m = nlohmann::json::array();
+    for (const FrameMotion& f : loaded.motion)
+      m.push_back({{"motion_rms_mm", f.motion_rms_mm}, {"noise_mm", f.noise_mm}, {"jumped_share", f.jumped_share}, {"still", f.still}});
+    j["capture"]["frame_motion"] = m;
+  }
   // The camera's depth scale as the face reads it against the CT's (docs/verdict.md, "The
   // camera's depth scale"): a reading the user can act on by correcting the capture's depth_scale.
   if (e.depth_scale_se > 0)
@@ -177,8 +187,10 @@ int run_register(const RegisterArgs& a) {
   clear_register_outputs(a.out);
   const std::string json_path = (fs::path(a.out) / "registration.json").string();
   auto t = Clock::now();
-  // --frames N fuses the first N frames; --frame N reads that one (folder or .bag alike).
-  const LoadedCapture loaded = load_capture(a.capture, a.frames > 0 ? 0 : a.frame, a.frames);
+  // --frames N fuses the first N frames; --frame N reads that one (folder or .bag alike); neither:
+  // the recording's leading still frames, up to kDefaultStillFrames (a moved head is not fused).
+  const LoadedCapture loaded =
+      a.frame_given || a.frames > 0 ? load_capture(a.capture, a.frames > 0 ? 0 : a.frame, a.frames) : load_still_capture(a.capture);
   const Capture& cap = loaded.capture;
   const int n = loaded.frames_fused;
   const double capture_s = since(t);
@@ -279,12 +291,16 @@ void add_register(CLI::App& app, Runner& run) {
   cmd->add_option("--capture", args->capture, "Capture folder (camera_intrinsic.json, color/, depth/) or RealSense .bag recording")
       ->required();
   cmd->add_option("--out", args->out, "Output folder")->required();
-  auto* frame = cmd->add_option("--frame", args->frame, "Frame to register (0-based)")->check(kFrameIndex);
-  auto* frames = cmd->add_option("--frames", args->frames, "Fuse the first N frames (per-pixel median depth)")->check(kFrameCount);
+  auto* frame = cmd->add_option("--frame", args->frame, "Register this frame alone (0-based)")->check(kFrameIndex);
+  auto* frames = cmd->add_option("--frames", args->frames,
+                                 "Fuse exactly the first N frames (per-pixel mean depth); default: the leading still frames, up to " +
+                                     std::to_string(kDefaultStillFrames))
+                     ->check(kFrameCount);
   frame->excludes(frames);
   add_navigation_options(*cmd, args->nav);
   cmd->add_flag("--no-report", args->no_report, "Skip report.html (the HTML page of the result, see facereg report)");
-  cmd->callback([&run, args] {
+  cmd->callback([&run, args, frame] {
+    args->frame_given = frame->count() > 0;
     run = [args] {
       return guarded("register", [args] {
         if (args->ct.empty() && args->ct_model.empty()) throw InputError("one of --ct or --ct-model is required");

@@ -6,14 +6,16 @@
 // transform scored against the truth. The goal: >= 95 % registered with max TRE < 1.5 mm, none
 // accepted with max TRE >= 2 mm.
 //
-//   build/bin/facereg_envelope_study [--n N] [--seed S] [--frames F] [--static-share S] [--no-search] [--only I,J,..]
+//   build/bin/facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..]
 //                                    [--diagnose] [--save DIR] [--rerun-jackknife] [--precision-limit MM] [--max-face-points N]
 //                                    [CT] > envelope.md
 //
 // --frames F registers each capture from F frames of the still head fused (register_frames; the
 // time per capture then includes the fusing); --static-share the share of the depth noise variance
 // the frames repeat (SimulateOptions::static_noise_share; default the simulator's). Frame 0 is the
-// same for every F and share: F = 1 is the single-frame envelope.
+// same for every F and share: F = 1 is the single-frame envelope. --still fuses only the leading
+// frames the stillness check finds still against frame 0 (as `register` without --frame/--frames
+// does, load_still_capture): on these still heads, what the check costs when it cuts one short.
 //
 // --save DIR writes every capture it registers to DIR/capture_I (write_capture, every frame): a slow
 // or failing one can then be re-run, profiled, alone (`facereg register --capture DIR/capture_I`).
@@ -31,6 +33,7 @@
 // seed of its own, so the occluders' drawn parameters (tube side and bend, tape) vary too. A pose
 // whose face leaves the view (the simulator refuses it) is counted and skipped.
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
@@ -39,6 +42,7 @@
 #include <vector>
 
 #include "facereg/capture/capture.hpp"
+#include "facereg/capture/stillness.hpp"
 #include "facereg/core/error.hpp"
 #include "facereg/core/select.hpp"
 #include "facereg/pipeline/register.hpp"
@@ -61,6 +65,7 @@ struct Args {
   bool diagnose = false;
   bool rerun_jackknife = false;
   int frames = 1;
+  bool still = false;  // --still: fuse only the leading still frames (StillnessCheck), as `register` does by default
   size_t max_face_points = RegisterOptions{}.max_face_points;
   double static_share = SimulateOptions{}.static_noise_share;
   std::vector<int> only;
@@ -69,7 +74,7 @@ struct Args {
 };
 
 const char* const kUsage =
-    "usage: facereg_envelope_study [--n N] [--seed S] [--frames F] [--static-share S] [--no-search] [--only I,J,..] [--diagnose] "
+    "usage: facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..] [--diagnose] "
     "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--max-face-points N] [CT]";
 
 Args parse(int argc, char** argv, VerdictThresholds& verdict) {
@@ -80,6 +85,8 @@ Args parse(int argc, char** argv, VerdictThresholds& verdict) {
       a.search = false;
     else if (s == "--frames" && i + 1 < argc)
       a.frames = std::clamp(std::atoi(argv[++i]), 1, 100);
+    else if (s == "--still")
+      a.still = true;
     else if (s == "--static-share" && i + 1 < argc)
       a.static_share = std::clamp(std::atof(argv[++i]), 0.0, 1.0);
     else if (s == "--diagnose")
@@ -139,7 +146,7 @@ int run(int argc, char** argv) {
       "| # | yaw | pitch | roll | mm | occluders | noise | path | verdict | TRE mean / max (mm) | TRE spread (mm) | noise scale | s |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   Group all, by[study::kOccluderLevels][2];
-  int out_of_view = 0;
+  int out_of_view = 0, cut_short = 0;
   std::vector<double> seconds;
   for (int i = 0; i < args.n; ++i) {
     SimulateOptions so = study::drawn_pose(rng, args.seed, i);
@@ -160,7 +167,20 @@ int run(int argc, char** argv) {
     if (!args.save.empty())
       for (size_t f = 0; f < sim.frames.size(); ++f)
         write_capture(args.save + "/capture_" + std::to_string(i), sim.frames[f], static_cast<int>(f));
-    const study::Scored scored = study::register_and_score(model, targets, sim, sim.scene.pose.ct_to_camera, detector, options);
+    // --still: the frames `register` would fuse by default (load_still_capture): the leading run
+    // still against frame 0; its time counts in the capture's.
+    double still_s = 0;
+    if (args.still && sim.frames.size() > 1) {
+      const auto t_still = std::chrono::steady_clock::now();
+      const StillnessCheck check(sim.frames[0]);
+      size_t keep = 1;
+      while (keep < sim.frames.size() && check.check(sim.frames[keep]).still) ++keep;
+      still_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_still).count();
+      if (keep < sim.frames.size()) ++cut_short, std::printf("|   | still: %zu of %zu frames fused |\n", keep, sim.frames.size());
+      sim.frames.resize(keep);
+    }
+    study::Scored scored = study::register_and_score(model, targets, sim, sim.scene.pose.ct_to_camera, detector, options);
+    scored.seconds += still_s;
     const Registration& r = scored.r;
     const bool has_fine = scored.has_fine;
     const TreStats& t = scored.tre;
@@ -237,6 +257,7 @@ int run(int argc, char** argv) {
       "accepted with max TRE >= 2 mm: %d. Registration time per capture: median %.3f s, 90th percentile %.3f s, max %.3f s.\n",
       args.frames, args.static_share, all.captures, out_of_view, all.registered, all.good, pct, all.wrong_accepted, median(seconds),
       quantile(seconds, 0.9), seconds.empty() ? 0.0 : *std::max_element(seconds.begin(), seconds.end()));
+  if (args.still) std::printf("Stillness check (--still): %d captures fused fewer than %d frames.\n", cut_short, args.frames);
   return all.wrong_accepted == 0 && pct >= 95.0 ? 0 : 1;
 }
 

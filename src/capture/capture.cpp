@@ -276,7 +276,7 @@ std::vector<Vec3> depth_points(const Capture& cap, const Image<uint8_t>* skip) {
   return pts;
 }
 
-Capture read_capture(const std::string& dir, int frame) {
+Capture read_capture(const std::string& dir, int frame, bool with_color) {
   const fs::path root(dir);
   if (!fs::is_directory(root)) fail(root, fs::exists(root) ? "not a capture folder" : "missing capture folder");
   Capture cap;
@@ -286,6 +286,10 @@ Capture read_capture(const std::string& dir, int frame) {
   if (frame < 0 || frame >= static_cast<int>(depths.size()))
     fail(root / "depth", "frame " + std::to_string(frame) + " requested but there are " + std::to_string(depths.size()));
   const fs::path depth_file = depths[frame];
+  if (!with_color) {
+    cap.depth = read_depth(depth_file, cap.camera);
+    return cap;
+  }
   // Colour pairs with depth by file stem (the recorder writes both with the same number); the
   // sorted index is the fallback for folders numbered differently but in step.
   const auto colors = list_files(root / "color", {".png", ".jpg", ".jpeg"});

@@ -1,6 +1,8 @@
 // A capture path: folder or .bag, one frame or several fused.
 #include "facereg/pipeline/load_capture.hpp"
 
+#include <algorithm>
+
 #include "facereg/capture/bag.hpp"
 #include "facereg/core/error.hpp"
 #include "facereg/pipeline/register.hpp"
@@ -16,6 +18,8 @@ CaptureFrames::CaptureFrames(const std::string& path, double folder_fps)
 CaptureFrames::~CaptureFrames() = default;
 
 Capture CaptureFrames::read(int frame) const { return bag_ ? bag_->read(frame) : read_capture(path_, frame); }
+
+Capture CaptureFrames::read_depth(int frame) const { return bag_ ? bag_->read(frame) : read_capture(path_, frame, false); }
 
 double CaptureFrames::stamp_s(int frame) const {
   if (bag_) {
@@ -37,7 +41,39 @@ LoadedCapture load_capture(const std::string& path, int frame, int frames) {
     throw InputError(path + ": frames " + std::to_string(frame) + ".." + std::to_string(last) + " requested but the capture holds " +
                      std::to_string(out.frames_available));
   std::vector<Capture> read;
-  for (int f = frame; f < frame + out.frames_fused; ++f) read.push_back(source.read(f));
+  for (int f = frame; f < frame + out.frames_fused; ++f) read.push_back(f == frame ? source.read(f) : source.read_depth(f));
+  out.capture = fuse_frames(read);
+  if (read.size() > 1) out.single = std::move(read.front());
+  return out;
+}
+
+LoadedCapture load_still_capture(const std::string& path, int max_frames, const StillnessOptions& options) {
+  const CaptureFrames source(path);
+  LoadedCapture out;
+  out.kind = source.kind();
+  out.frames_available = source.frames();
+  std::vector<Capture> read{source.read(0)};  // InputError naming the path when there is none
+  const int last = std::min(std::max(1, max_frames), out.frames_available);
+  if (last > 1) {
+    const StillnessCheck still(read.front(), options);
+    for (int f = 1; f < last; ++f) {
+      Capture c = source.read_depth(f);  // fuse_frames takes the first frame's colour
+      out.motion.push_back(still.check(c));
+      if (!out.motion.back().still) {
+        out.fusion_stop = "motion";
+        out.fusion_stop_detail = "frame " + std::to_string(f) + " against frame 0: " + out.motion.back().why;
+        break;
+      }
+      read.push_back(std::move(c));
+    }
+  }
+  out.frames_fused = static_cast<int>(read.size());
+  if (out.fusion_stop != "motion") {
+    out.fusion_stop = last < out.frames_available ? "default" : "capture";
+    out.fusion_stop_detail = last < out.frames_available
+                                 ? "the default " + std::to_string(last) + " of " + std::to_string(out.frames_available) + " frames"
+                                 : "all " + std::to_string(out.frames_available) + " frame(s) of the capture";
+  }
   out.capture = fuse_frames(read);
   if (read.size() > 1) out.single = std::move(read.front());
   return out;

@@ -26,7 +26,9 @@ std::vector<Vec3> depth_points(const Capture& capture, const Image<uint8_t>* ski
 int count_frames(const std::string& dir);
 /// Reads frame `frame` (0-based index into the sorted depth/ and color/ files). Throws InputError
 /// naming the file and the problem (missing, corrupt, size not matching the intrinsics, all-zero depth).
-Capture read_capture(const std::string& dir, int frame = 0);
+/// `with_color` false: the depth alone (color left empty, its file not looked for): the later
+/// frames of a fusion, whose colour is not used (fuse_frames takes the first frame's).
+Capture read_capture(const std::string& dir, int frame = 0, bool with_color = true);
 /// Writes `capture` as frame `frame` (color as PNG), each file written whole or not at all
 /// (output_file.hpp). Creates folders as needed.
 void write_capture(const std::string& dir, const Capture& capture, int frame = 0);
