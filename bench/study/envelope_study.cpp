@@ -8,7 +8,7 @@
 //
 //   build/bin/facereg_envelope_study [--n N] [--seed S] [--frames F] [--static-share S] [--no-search] [--only I,J,..]
 //                                    [--diagnose] [--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X]
-//                                    [--max-face-points N] [CT] > envelope.md
+//                                    [--max-face-points N] [--skin-error] [CT] > envelope.md
 //
 // --frames F registers each capture from F frames of the still head fused (register_frames; the
 // time per capture then includes the fusing); --static-share the share of the depth noise variance
@@ -27,6 +27,15 @@
 // --precision-limit sets the `precision` rule's limit (VerdictThresholds::max_predicted_spread_mm),
 // --cell-chi2-null its misfit factor's null (VerdictThresholds::cell_chi2_null);
 // --max-face-points the crop's subsampling cap (RegisterOptions::max_face_points).
+//
+// --skin-error gives every capture a CT model error (the patient's skin the camera sees is not the CT's
+// iso-surface; SimulateOptions::skin_offset_mm / skin_deform_mm / skin_deform_wavelength_mm,
+// docs/simulator.md): a uniform offset along the normal drawn in [-0.5, +0.5] mm (the iso-level
+// choice), a smooth deformation of RMS drawn in [0, 0.3] mm (soft tissue under the headrest,
+// oedema) and wavelength drawn in [20, 60] mm. Without it every capture sees the CT's exact skin
+// (a perfect CT). The three are drawn from the capture's own seed, not from the draw's stream, so a
+// seed's poses, occluders and noise are the same with and without it; the row's last column says
+// them (offset / RMS @ wavelength, mm).
 //
 // The draw is seeded (default 1): the same N and seed give the same captures. Every capture has a
 // seed of its own, so the occluders' drawn parameters (tube side and bend, tape) vary too. A pose
@@ -61,6 +70,7 @@ struct Args {
   bool search = true;
   bool diagnose = false;
   bool rerun_jackknife = false;
+  bool skin_error = false;
   int frames = 1;
   size_t max_face_points = RegisterOptions{}.max_face_points;
   double static_share = SimulateOptions{}.static_noise_share;
@@ -71,7 +81,7 @@ struct Args {
 
 const char* const kUsage =
     "usage: facereg_envelope_study [--n N] [--seed S] [--frames F] [--static-share S] [--no-search] [--only I,J,..] [--diagnose] "
-    "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-face-points N] [CT]";
+    "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-face-points N] [--skin-error] [CT]";
 
 Args parse(int argc, char** argv, VerdictThresholds& verdict) {
   Args a;
@@ -87,6 +97,8 @@ Args parse(int argc, char** argv, VerdictThresholds& verdict) {
       a.diagnose = true;
     else if (s == "--rerun-jackknife")
       a.rerun_jackknife = true;
+    else if (s == "--skin-error")
+      a.skin_error = true;
     else if (s == "--max-face-points" && i + 1 < argc)
       a.max_face_points = static_cast<size_t>(std::max(1000L, std::atol(argv[++i])));
     else if (s == "--save" && i + 1 < argc)
@@ -122,6 +134,19 @@ void print_fit(const char* label, const Registration& r, const std::vector<Vec3>
   std::printf(" |\n");
 }
 
+// --skin-error's CT model error for one capture (the header comment's ranges), drawn from a stream
+// of the capture's own seed so that the draw's stream (poses, occluders) is untouched; the
+// simulator's noise and skin field have streams of their own. Portable uniforms, not
+// std::uniform_real_distribution, so a seed draws the same error with any standard library.
+void draw_skin_error(SimulateOptions& so) {
+  std::seed_seq seq{static_cast<uint32_t>(so.seed), static_cast<uint32_t>(so.seed >> 32), 0x5e77u};
+  std::mt19937_64 rng(seq);
+  auto uniform = [&rng](double lo, double hi) { return lo + (hi - lo) * static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0); };
+  so.skin_offset_mm = uniform(-0.5, 0.5);
+  so.skin_deform_mm = uniform(0.0, 0.3);
+  so.skin_deform_wavelength_mm = uniform(20.0, 60.0);
+}
+
 }  // namespace
 
 int run(int argc, char** argv) {
@@ -137,8 +162,9 @@ int run(int argc, char** argv) {
 
   std::mt19937_64 rng(args.seed);
   std::printf(
-      "| # | yaw | pitch | roll | mm | occluders | noise | path | verdict | TRE mean / max (mm) | TRE spread (mm) | noise scale | s |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "| # | yaw | pitch | roll | mm | occluders | noise | path | verdict | TRE mean / max (mm) | TRE spread (mm) | noise scale | s | skin "
+      "error (mm) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   Group all, by[study::kOccluderLevels][2];
   int out_of_view = 0;
   std::vector<double> seconds;
@@ -150,6 +176,7 @@ int run(int argc, char** argv) {
     study::dress(so, level, rng);
     so.frames = args.frames;
     so.static_noise_share = args.static_share;
+    if (args.skin_error) draw_skin_error(so);
     if (!args.only.empty() && std::find(args.only.begin(), args.only.end(), i) == args.only.end()) continue;
     Simulation sim;
     try {
@@ -175,11 +202,15 @@ int run(int argc, char** argv) {
     char tre[48] = "-";
     if (has_fine) std::snprintf(tre, sizeof tre, "%.2f / %.2f", t.mean_mm, t.max_mm);
     const std::string verdict = r.ok ? "ok" : "refused (" + scored.outcome() + ")";
-    std::printf("| %d | %+.0f | %+.0f | %+.0f | %.0f | %s%s | %.0fx | %s | %s | %s | %.2f | %.2f | %.2f |\n", i, so.yaw_deg, so.pitch_deg,
-                so.roll_deg, so.distance_mm, study::kOccluders[level],
+    char skin_error[48] = "-";
+    if (args.skin_error)
+      std::snprintf(skin_error, sizeof skin_error, "%+.2f / %.2f @ %.0f", so.skin_offset_mm, so.skin_deform_mm,
+                    so.skin_deform_wavelength_mm);
+    std::printf("| %d | %+.0f | %+.0f | %+.0f | %.0f | %s%s | %.0fx | %s | %s | %s | %.2f | %.2f | %.2f | %s |\n", i, so.yaw_deg,
+                so.pitch_deg, so.roll_deg, so.distance_mm, study::kOccluders[level],
                 so.tube ? (std::string(" (") + to_string(so.tube_side) + ")").c_str() : "", so.noise,
                 r.camera_landmarks.path.empty() ? "-" : r.camera_landmarks.path.c_str(), verdict.c_str(), tre, r.evidence.tre_spread_mm,
-                r.noise.scale, seconds.back());
+                r.noise.scale, seconds.back(), skin_error);
     if (args.diagnose && has_fine) {
       // Fine from the TRUE pose is the "fit truth" line below (register_frames with given_pose):
       // one oracle fit per capture, not two.
@@ -233,11 +264,15 @@ int run(int argc, char** argv) {
     }
   const double pct = all.captures ? 100.0 * all.good / all.captures : 0.0;
   std::printf(
-      "\nAll (%d frame(s) fused, static noise share %.2f): %d captures (%d poses left the view, skipped); registered %d; registered with "
+      "\nAll (%d frame(s) fused, static noise share %.2f; %s): %d captures (%d poses left the view, skipped); registered %d; registered "
+      "with "
       "max TRE < 1.5 mm: %d (%.1f %%); "
       "accepted with max TRE >= 2 mm: %d. Registration time per capture: median %.3f s, 90th percentile %.3f s, max %.3f s.\n",
-      args.frames, args.static_share, all.captures, out_of_view, all.registered, all.good, pct, all.wrong_accepted, median(seconds),
-      quantile(seconds, 0.9), seconds.empty() ? 0.0 : *std::max_element(seconds.begin(), seconds.end()));
+      args.frames, args.static_share,
+      args.skin_error ? "CT skin error per capture: offset [-0.5, +0.5] mm, deformation RMS [0, 0.3] mm at wavelength [20, 60] mm"
+                      : "the CT's exact skin",
+      all.captures, out_of_view, all.registered, all.good, pct, all.wrong_accepted, median(seconds), quantile(seconds, 0.9),
+      seconds.empty() ? 0.0 : *std::max_element(seconds.begin(), seconds.end()));
   return all.wrong_accepted == 0 && pct >= 95.0 ? 0 : 1;
 }
 
