@@ -20,6 +20,9 @@ Reads `facereg_envelope_study --diagnose` outputs (their "fit pipeline" / "fit t
                                                    the cell chi2 of fits with no misfit (from the truth,
                                                    no occluders) against occluded ones, by noise and
                                                    distance; `precision` re-decided at other nulls
+  scripts/ceiling.py outcomes ENVELOPE.md...       per output: registered < 1.5 mm, accepted 1.5-2 mm
+                                                   and >= 2 mm, refusals by rule; then every accepted
+                                                   fit >= 1.5 mm (row, pose, skin error, rule values)
 
 Offline: a fit refused by another limit could have been replaced by the surface search's, so the
 `rules` table is a guide for choosing; the studies re-run with the chosen limit are the check.
@@ -51,7 +54,9 @@ def read_envelope(path):
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         if len(cells) >= 13 and cells[0].isdigit():
             occluders = cells[5].split(" ")[0]
-            current = {"file": path, "id": int(cells[0]), "row": (occluders, cells[6]), "mm": float(cells[4]), "yaw": float(cells[1])}
+            current = {"file": path, "id": int(cells[0]), "row": (occluders, cells[6]), "mm": float(cells[4]), "yaw": float(cells[1]),
+                       "pose": f"{cells[1]}/{cells[2]}/{cells[3]} {cells[4]} mm", "occluders": cells[5], "verdict": cells[8],
+                       "skin": cells[13] if len(cells) > 13 else "-"}
             captures.append(current)
         elif current and "fit pipeline:" in line:
             current["pipeline"] = parse_fit(line.split("fit pipeline:")[1])
@@ -274,7 +279,40 @@ def null(args):
               f"{sum(GOOD <= f['max'] < WRONG for f in v)} | {sum(f['max'] >= WRONG for f in v)} | {max([f['max'] for f in v], default=0):.2f} |")
 
 
+def outcomes(paths):
+    # The envelope's headline counts side by side (e.g. without and with --skin-error), with the
+    # refusals by rule (or refusing stage), and the accepted fits that are not good: the ones a
+    # change of the simulated world could make wrong.
+    print("| output | captures | registered | < 1.5 mm | accepted 1.5-2 mm | accepted >= 2 mm | refused: by rule |")
+    print("|---|---|---|---|---|---|---|")
+    bad = []
+    for path in paths:
+        caps = read_envelope(path)
+        ok = [c for c in caps if c["pipeline"]["ok"] == 1]
+        refused = {}
+        for c in caps:
+            if c["pipeline"]["ok"] != 1:
+                why = c["verdict"][len("refused ("):-1] if c["verdict"].startswith("refused (") else c["verdict"]
+                refused[why] = refused.get(why, 0) + 1
+        good = sum(c["pipeline"]["max"] < GOOD for c in ok)
+        mid = [c for c in ok if GOOD <= c["pipeline"]["max"] < WRONG]
+        wrong = [c for c in ok if c["pipeline"]["max"] >= WRONG]
+        bad += mid + wrong
+        by_rule = ", ".join(f"{k} {v}" for k, v in sorted(refused.items(), key=lambda kv: (-kv[1], kv[0])))
+        print(f"| {path} | {len(caps)} | {len(ok)} | {good} | {len(mid)} | {len(wrong)} | {sum(refused.values())}: {by_rule} |")
+    if bad:
+        print("\n| output | # | pose (yaw/pitch/roll, distance) | occluders | noise | skin error (mm) | path | max TRE | pred | misfit | prec | "
+              "chi2 | jk | ratio | truth fit max |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        for c in bad:
+            p, t = c["pipeline"], c["truth"]
+            print(f"| {c['file']} | {c['id']} | {c['pose']} | {c['occluders']} | {c['row'][1]} | {c['skin']} | {p['path']} | {p['max']:.3f} | "
+                  f"{p['pred']:.3f} | {p['misfit']:.3f} | {p['prec']:.3f} | {p['chi2']:.3f} | {p['jk']:.3f} | {p['ratio']:.3f} | "
+                  f"{t['max'] if has_fine(t) else float('nan'):.3f} |")
+
+
 if __name__ == "__main__":
-    if len(sys.argv) < 3 or sys.argv[1] not in ("ceiling", "ratios", "trend", "rules", "null"):
+    commands = {"ceiling": lambda a: ceiling(a), "ratios": ratios, "trend": trend, "rules": rules, "null": null, "outcomes": outcomes}
+    if len(sys.argv) < 3 or sys.argv[1] not in commands:
         sys.exit(__doc__)
-    {"ceiling": lambda a: ceiling(a), "ratios": ratios, "trend": trend, "rules": rules, "null": null}[sys.argv[1]](sys.argv[2:])
+    commands[sys.argv[1]](sys.argv[2:])
