@@ -23,6 +23,10 @@ Reads `facereg_envelope_study --diagnose` outputs (their "fit pipeline" / "fit t
   scripts/ceiling.py outcomes ENVELOPE.md...       per output: registered < 1.5 mm, accepted 1.5-2 mm
                                                    and >= 2 mm, refusals by rule; then every accepted
                                                    fit >= 1.5 mm (row, pose, skin error, rule values)
+  scripts/ceiling.py skin BEFORE.md... -- AFTER.md...
+                                                   the same draws without / with `--skin-error`: by
+                                                   deformation RMS and noise, accepted before / after
+                                                   and why refused; by offset, the accepted max TRE
 
 Offline: a fit refused by another limit could have been replaced by the surface search's, so the
 `rules` table is a guide for choosing; the studies re-run with the chosen limit are the check.
@@ -311,8 +315,51 @@ def outcomes(paths):
                   f"{t['max'] if has_fine(t) else float('nan'):.3f} |")
 
 
+def skin(args):
+    # What --skin-error does to the same captures (same seeds: same poses, occluders, noise): the
+    # verdict sees the deformation (a misfit), not the offset (it moves the pose, TRE grows).
+    cut = args.index("--")
+    before = {(k, c["id"]): c for k, path in enumerate(args[:cut]) for c in read_envelope(path)}
+    after = {(k, c["id"]): c for k, path in enumerate(args[cut + 1:]) for c in read_envelope(path)}
+
+    def drawn(c):
+        offset, rest = c["skin"].split("/")
+        rms, wavelength = rest.split("@")
+        return float(offset), float(rms), float(wavelength)
+
+    bins = {}
+    for key, c in after.items():
+        offset, rms, _ = drawn(c)
+        b = bins.setdefault((min(2, int(rms / 0.1)), c["row"][1]), {"n": 0, "before": 0, "after": 0, "lost": {}, "lost_good": 0})
+        p, q = before[key]["pipeline"], c["pipeline"]
+        b["n"] += 1
+        b["before"] += p["ok"] == 1
+        b["after"] += q["ok"] == 1
+        if p["ok"] == 1 and q["ok"] != 1:
+            why = q["rule"] if q["rule"] != "-" else q["stage"]
+            b["lost"][why] = b["lost"].get(why, 0) + 1
+            b["lost_good"] += has_fine(q) and q["max"] < GOOD
+    print("| deformation RMS (mm) | noise | captures | accepted without | accepted with | lost: refused by | lost with a fit < 1.5 mm |")
+    print("|---|---|---|---|---|---|---|")
+    for (r, noise), b in sorted(bins.items()):
+        lost = ", ".join(f"{k} {v}" for k, v in sorted(b["lost"].items(), key=lambda kv: (-kv[1], kv[0]))) or "-"
+        print(f"| {0.1 * r:.1f}-{0.1 * r + 0.1:.1f} | {noise} | {b['n']} | {b['before']} | {b['after']} | {lost} | {b['lost_good']} |")
+    print("\n| offset (mm) | accepted | max TRE median / 95th / max (mm) | mean TRE median | max TRE / precision spread median / max |")
+    print("|---|---|---|---|---|")
+    ok = [c["pipeline"] for c in before.values() if c["pipeline"]["ok"] == 1]
+    rows = [("none (without)", ok)]
+    # The row prints the offset to 0.01 mm: half-open bins, the last one closed.
+    for lo, hi in ((0, 0.15), (0.15, 0.3), (0.3, 0.4), (0.4, 0.5)):
+        fits = [c["pipeline"] for c in after.values() if c["pipeline"]["ok"] == 1 and lo <= abs(drawn(c)[0]) < (hi if hi < 0.5 else 1)]
+        rows.append((f"{lo:.2f}-{hi:.2f}", fits))
+    for label, fits in rows:
+        mx, ratio = [f["max"] for f in fits], [f["max"] / f["prec"] for f in fits]
+        print(f"| {label} | {len(fits)} | {quantile(mx, 0.5):.2f} / {quantile(mx, 0.95):.2f} / {max(mx, default=0):.2f} | "
+              f"{quantile([f['mean'] for f in fits], 0.5):.2f} | {quantile(ratio, 0.5):.2f} / {max(ratio, default=0):.2f} |")
+
+
 if __name__ == "__main__":
-    commands = {"ceiling": lambda a: ceiling(a), "ratios": ratios, "trend": trend, "rules": rules, "null": null, "outcomes": outcomes}
+    commands = {"ceiling": lambda a: ceiling(a), "ratios": ratios, "trend": trend, "rules": rules, "null": null, "outcomes": outcomes, "skin": skin}
     if len(sys.argv) < 3 or sys.argv[1] not in commands:
         sys.exit(__doc__)
     commands[sys.argv[1]](sys.argv[2:])
