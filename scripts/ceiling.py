@@ -20,6 +20,13 @@ Reads `facereg_envelope_study --diagnose` outputs (their "fit pipeline" / "fit t
                                                    the cell chi2 of fits with no misfit (from the truth,
                                                    no occluders) against occluded ones, by noise and
                                                    distance; `precision` re-decided at other nulls
+  scripts/ceiling.py outcomes ENVELOPE.md...       per output: registered < 1.5 mm, accepted 1.5-2 mm
+                                                   and >= 2 mm, refusals by rule; then every accepted
+                                                   fit >= 1.5 mm (row, pose, skin error, rule values)
+  scripts/ceiling.py skin BEFORE.md... -- AFTER.md...
+                                                   the same draws without / with `--skin-error`: by
+                                                   deformation RMS and noise, accepted before / after
+                                                   and why refused; by offset, the accepted max TRE
 
 Offline: a fit refused by another limit could have been replaced by the surface search's, so the
 `rules` table is a guide for choosing; the studies re-run with the chosen limit are the check.
@@ -51,7 +58,9 @@ def read_envelope(path):
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         if len(cells) >= 13 and cells[0].isdigit():
             occluders = cells[5].split(" ")[0]
-            current = {"file": path, "id": int(cells[0]), "row": (occluders, cells[6]), "mm": float(cells[4]), "yaw": float(cells[1])}
+            current = {"file": path, "id": int(cells[0]), "row": (occluders, cells[6]), "mm": float(cells[4]), "yaw": float(cells[1]),
+                       "pose": f"{cells[1]}/{cells[2]}/{cells[3]} {cells[4]} mm", "occluders": cells[5], "verdict": cells[8],
+                       "skin": cells[13] if len(cells) > 13 else "-"}
             captures.append(current)
         elif current and "fit pipeline:" in line:
             current["pipeline"] = parse_fit(line.split("fit pipeline:")[1])
@@ -274,7 +283,83 @@ def null(args):
               f"{sum(GOOD <= f['max'] < WRONG for f in v)} | {sum(f['max'] >= WRONG for f in v)} | {max([f['max'] for f in v], default=0):.2f} |")
 
 
+def outcomes(paths):
+    # The envelope's headline counts side by side (e.g. without and with --skin-error), with the
+    # refusals by rule (or refusing stage), and the accepted fits that are not good: the ones a
+    # change of the simulated world could make wrong.
+    print("| output | captures | registered | < 1.5 mm | accepted 1.5-2 mm | accepted >= 2 mm | refused: by rule |")
+    print("|---|---|---|---|---|---|---|")
+    bad = []
+    for path in paths:
+        caps = read_envelope(path)
+        ok = [c for c in caps if c["pipeline"]["ok"] == 1]
+        refused = {}
+        for c in caps:
+            if c["pipeline"]["ok"] != 1:
+                why = c["verdict"][len("refused ("):-1] if c["verdict"].startswith("refused (") else c["verdict"]
+                refused[why] = refused.get(why, 0) + 1
+        good = sum(c["pipeline"]["max"] < GOOD for c in ok)
+        mid = [c for c in ok if GOOD <= c["pipeline"]["max"] < WRONG]
+        wrong = [c for c in ok if c["pipeline"]["max"] >= WRONG]
+        bad += mid + wrong
+        by_rule = ", ".join(f"{k} {v}" for k, v in sorted(refused.items(), key=lambda kv: (-kv[1], kv[0])))
+        print(f"| {path} | {len(caps)} | {len(ok)} | {good} | {len(mid)} | {len(wrong)} | {sum(refused.values())}: {by_rule} |")
+    if bad:
+        print("\n| output | # | pose (yaw/pitch/roll, distance) | occluders | noise | skin error (mm) | path | max TRE | pred | misfit | prec | "
+              "chi2 | jk | ratio | truth fit max |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        for c in bad:
+            p, t = c["pipeline"], c["truth"]
+            print(f"| {c['file']} | {c['id']} | {c['pose']} | {c['occluders']} | {c['row'][1]} | {c['skin']} | {p['path']} | {p['max']:.3f} | "
+                  f"{p['pred']:.3f} | {p['misfit']:.3f} | {p['prec']:.3f} | {p['chi2']:.3f} | {p['jk']:.3f} | {p['ratio']:.3f} | "
+                  f"{t['max'] if has_fine(t) else float('nan'):.3f} |")
+
+
+def skin(args):
+    # What --skin-error does to the same captures (same seeds: same poses, occluders, noise): the
+    # verdict sees the deformation (a misfit), not the offset (it moves the pose, TRE grows).
+    cut = args.index("--")
+    before = {(k, c["id"]): c for k, path in enumerate(args[:cut]) for c in read_envelope(path)}
+    after = {(k, c["id"]): c for k, path in enumerate(args[cut + 1:]) for c in read_envelope(path)}
+
+    def drawn(c):
+        offset, rest = c["skin"].split("/")
+        rms, wavelength = rest.split("@")
+        return float(offset), float(rms), float(wavelength)
+
+    bins = {}
+    for key, c in after.items():
+        offset, rms, _ = drawn(c)
+        b = bins.setdefault((min(2, int(rms / 0.1)), c["row"][1]), {"n": 0, "before": 0, "after": 0, "lost": {}, "lost_good": 0})
+        p, q = before[key]["pipeline"], c["pipeline"]
+        b["n"] += 1
+        b["before"] += p["ok"] == 1
+        b["after"] += q["ok"] == 1
+        if p["ok"] == 1 and q["ok"] != 1:
+            why = q["rule"] if q["rule"] != "-" else q["stage"]
+            b["lost"][why] = b["lost"].get(why, 0) + 1
+            b["lost_good"] += has_fine(q) and q["max"] < GOOD
+    print("| deformation RMS (mm) | noise | captures | accepted without | accepted with | lost: refused by | lost with a fit < 1.5 mm |")
+    print("|---|---|---|---|---|---|---|")
+    for (r, noise), b in sorted(bins.items()):
+        lost = ", ".join(f"{k} {v}" for k, v in sorted(b["lost"].items(), key=lambda kv: (-kv[1], kv[0]))) or "-"
+        print(f"| {0.1 * r:.1f}-{0.1 * r + 0.1:.1f} | {noise} | {b['n']} | {b['before']} | {b['after']} | {lost} | {b['lost_good']} |")
+    print("\n| offset (mm) | accepted | max TRE median / 95th / max (mm) | mean TRE median | max TRE / precision spread median / max |")
+    print("|---|---|---|---|---|")
+    ok = [c["pipeline"] for c in before.values() if c["pipeline"]["ok"] == 1]
+    rows = [("none (without)", ok)]
+    # The row prints the offset to 0.01 mm: half-open bins, the last one closed.
+    for lo, hi in ((0, 0.15), (0.15, 0.3), (0.3, 0.4), (0.4, 0.5)):
+        fits = [c["pipeline"] for c in after.values() if c["pipeline"]["ok"] == 1 and lo <= abs(drawn(c)[0]) < (hi if hi < 0.5 else 1)]
+        rows.append((f"{lo:.2f}-{hi:.2f}", fits))
+    for label, fits in rows:
+        mx, ratio = [f["max"] for f in fits], [f["max"] / f["prec"] for f in fits]
+        print(f"| {label} | {len(fits)} | {quantile(mx, 0.5):.2f} / {quantile(mx, 0.95):.2f} / {max(mx, default=0):.2f} | "
+              f"{quantile([f['mean'] for f in fits], 0.5):.2f} | {quantile(ratio, 0.5):.2f} / {max(ratio, default=0):.2f} |")
+
+
 if __name__ == "__main__":
-    if len(sys.argv) < 3 or sys.argv[1] not in ("ceiling", "ratios", "trend", "rules", "null"):
+    commands = {"ceiling": lambda a: ceiling(a), "ratios": ratios, "trend": trend, "rules": rules, "null": null, "outcomes": outcomes, "skin": skin}
+    if len(sys.argv) < 3 or sys.argv[1] not in commands:
         sys.exit(__doc__)
-    {"ceiling": lambda a: ceiling(a), "ratios": ratios, "trend": trend, "rules": rules, "null": null}[sys.argv[1]](sys.argv[2:])
+    commands[sys.argv[1]](sys.argv[2:])
