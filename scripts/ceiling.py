@@ -232,11 +232,18 @@ def rules(args):
     print("| rule | envelope accepted | < 1.5 mm | 1.5-2 mm | >= 2 mm | worst | verdict study accepted | its >= 2 mm | its worst |")
     print("|---|---|---|---|---|---|---|---|---|")
     for name, rule in forms:
-        e = [f for f, src in fits if src.startswith("envelope") and rule(f)]
-        v = [f for f, src in fits if src.startswith("verdict") and rule(f)]
-        print(f"| {name} | {len(e)} | {sum(f['max'] < GOOD for f in e)} | {sum(GOOD <= f['max'] < WRONG for f in e)} | "
-              f"{sum(f['max'] >= WRONG for f in e)} | {max([f['max'] for f in e], default=0):.2f} | {len(v)} | "
-              f"{sum(f['max'] >= WRONG for f in v)} | {max([f['max'] for f in v], default=0):.2f} |")
+        print(rule_row(name, fits, rule, verdict_middle=False))
+
+
+def rule_row(name, fits, accepts, verdict_middle):
+    """One table row of a candidate rule over the genuine fits: what the envelope and the verdict
+    study would accept under it, how many of those are good (< 1.5 mm), in between and wrong."""
+    e = [f for f, src in fits if src.startswith("envelope") and accepts(f)]
+    v = [f for f, src in fits if src.startswith("verdict") and accepts(f)]
+    middle = f"{sum(GOOD <= f['max'] < WRONG for f in v)} | " if verdict_middle else ""
+    return (f"| {name} | {len(e)} | {sum(f['max'] < GOOD for f in e)} | {sum(GOOD <= f['max'] < WRONG for f in e)} | "
+            f"{sum(f['max'] >= WRONG for f in e)} | {max([f['max'] for f in e], default=0):.2f} | {len(v)} | {middle}"
+            f"{sum(f['max'] >= WRONG for f in v)} | {max([f['max'] for f in v], default=0):.2f} |")
 
 
 def null(args):
@@ -276,11 +283,7 @@ def null(args):
     for n0 in (0.6, 0.7, 0.75, 0.8, 0.9, 1.0):
         def passes(f, n0=n0):
             return f["pred"] * math.sqrt(max(1.0, f["chi2"] / n0)) <= 2.0 / 3.0
-        e = [f for f, src in fits if src.startswith("envelope") and passes(f)]
-        v = [f for f, src in fits if src.startswith("verdict") and passes(f)]
-        print(f"| {n0:.2f} | {len(e)} | {sum(f['max'] < GOOD for f in e)} | {sum(GOOD <= f['max'] < WRONG for f in e)} | "
-              f"{sum(f['max'] >= WRONG for f in e)} | {max([f['max'] for f in e], default=0):.2f} | {len(v)} | "
-              f"{sum(GOOD <= f['max'] < WRONG for f in v)} | {sum(f['max'] >= WRONG for f in v)} | {max([f['max'] for f in v], default=0):.2f} |")
+        print(rule_row(f"{n0:.2f}", fits, passes, verdict_middle=True))
 
 
 def outcomes(paths):
