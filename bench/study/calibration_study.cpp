@@ -18,6 +18,10 @@
 // factor against the simulator's at the same pixels, the depth error the captures hold there, and
 // the fit's residuals over their sigma_i.
 //
+// Offset (`--offset-model [--skin-offset MM]`, the same poses, each draw fitted with and without
+// the offset): a uniform skin offset's bias of the pose, linearised from the fit's own Jacobian,
+// against the measured one, and the predicted spread with the offset fitted as a 7th parameter.
+//
 // A class (`--class YAW,PITCH,MM,NOISE,OCCLUDERS --seeds FIRST-LAST`, OCCLUDERS one of none, tube,
 // tube+tape, tube+tape+drape): the captures of those seeds at that pose (the simulator's defaults
 // otherwise: the tests' test::dressed), registered by the default pipeline and scored: how many
@@ -33,6 +37,7 @@
 //   calibration.md
 //   build/bin/facereg_calibration_study --class Y,P,MM,X,OCC --seeds A-B [--precision-limit MM] [--cell-chi2-null X] [CT]
 //   build/bin/facereg_calibration_study --sigmas --draws 12 --pose -40,20,680,1,none [CT]
+//   build/bin/facereg_calibration_study --offset-model --skin-offset 0.4 --draws 8 [CT]
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -81,7 +86,8 @@ struct Args {
   double other_null = 0.6;  ///< the misfit factor's null reported beside the verdict's
   bool bare = false;        ///< drop the poses' occluders
   bool has_class = false;
-  bool sigmas = false;  ///< --sigmas: the per-point sigma against the simulator's, by incidence
+  bool sigmas = false;        ///< --sigmas: the per-point sigma against the simulator's, by incidence
+  bool offset_model = false;  ///< --offset-model: a uniform skin offset, linearised, against the measured (issue 8)
   Pose klass{};
   uint64_t first = 0, last = 0;
   double model_sigma_mm = -1;  ///< --model-sigma: the CT model's error floor the noise model assumes (a diagnostic; < 0 = the head's)
@@ -96,6 +102,7 @@ const char* const kUsage =
     "           [--skin-deform MM [--skin-wavelength MM]] [--skin-offset MM] [--precision-limit MM] [--cell-chi2-null X] [--null X]\n"
     "           [--bare] [CT]\n"
     "       facereg_calibration_study --sigmas [--draws K] [--pose ...]... [CT]\n"
+    "       facereg_calibration_study --offset-model [--skin-offset MM] [--draws K] [--pose ...]... [CT]\n"
     "       facereg_calibration_study --class YAW,PITCH,MM,NOISE,OCCLUDERS --seeds FIRST-LAST [--precision-limit MM] [--cell-chi2-null X] "
     "[CT]";
 
@@ -129,6 +136,10 @@ Args parse(int argc, char** argv, VerdictThresholds& verdict) {
     }
     if (s == "--sigmas") {
       a.sigmas = true;
+      return true;
+    }
+    if (s == "--offset-model") {
+      a.offset_model = true;
       return true;
     }
     if (i + 1 >= argc) return false;
@@ -315,6 +326,9 @@ const Pose kPoses[] = {
     with_occluders({-15, 15, 0, 700, 2}, 3),
 };
 
+// The draws' poses: --pose's, else kPoses.
+std::vector<Pose> poses_of(const Args& a) { return a.poses.empty() ? std::vector<Pose>(std::begin(kPoses), std::end(kPoses)) : a.poses; }
+
 // Draw k of the pose_index-th pose `p`: the simulator's options (with the CT model error asked
 // for), the capture, and its fit from the true pose (fine's own error). ok = false: the simulator
 // refused the pose.
@@ -355,7 +369,7 @@ int run_draws(const Args& a, const study::Head& head, const FaceDetector& detect
       options.verdict.cell_chi2_null, a.other_null);
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   int pose_index = 0;
-  const std::vector<Pose> poses = a.poses.empty() ? std::vector<Pose>(std::begin(kPoses), std::end(kPoses)) : a.poses;
+  const std::vector<Pose> poses = poses_of(a);
   for (const Pose& posed : poses) {
     const Pose p = a.bare ? with_occluders(posed, 0) : posed;
     std::vector<std::vector<Vec3>> err;  // [draw][target]
@@ -449,7 +463,7 @@ int run_sigmas(const Args& a, const study::Head& head, const FaceDetector& detec
       "| pose | incidence (deg) | points | model grazing | simulator grazing | depth error / datasheet sigma_z | residual / sigma_i (MAD) "
       "| "
       "residual RMS / sigma_i | share of the information |\n|---|---|---|---|---|---|---|---|---|\n");
-  const std::vector<Pose> poses = a.poses.empty() ? std::vector<Pose>(std::begin(kPoses), std::end(kPoses)) : a.poses;
+  const std::vector<Pose> poses = poses_of(a);
   int pose_index = 0;
   for (const Pose& p : poses) {
     struct Bin {
@@ -518,6 +532,146 @@ int run_sigmas(const Args& a, const study::Head& head, const FaceDetector& detec
   return 0;
 }
 
+// --offset-model (issue 8, docs/verdict.md "A CT that is not the patient's skin"): what a uniform
+// offset d of the camera's skin along the CT normals does to the fine pose, linearised from each
+// clean fit's own Jacobian, and what fitting d beside the pose (a 7th column, -1 for every point)
+// would cost in precision. The residual n.(x - p) with p = x + d n is J xi - d: the 6-DoF fit
+// absorbs it as xi = -H_pp^-1 h_po d (h_po = J^T W (-1)); the 7-parameter fit's pose block of its
+// sandwich covariance against the 6-parameter one is the price. Weights and noise as
+// predicted_pose_covariance's (inliers |r| <= 3 sigma_i, 1 / sigma_i^2, the patch sandwich).
+struct OffsetModel {
+  Matrix6 cov6 = Matrix6::Zero(), cov7 = Matrix6::Zero();                         ///< pose covariance without / with d fitted
+  Eigen::Matrix<double, 6, 1> bias_per_mm = Eigen::Matrix<double, 6, 1>::Zero();  ///< the pose's motion per mm of offset
+  double offset_sd_mm = 0;                                                        ///< d's own standard error when fitted
+  Rigid refit = Rigid::Identity();  ///< one weighted Gauss-Newton step of the 7-parameter fit from this fit's pose
+  double offset_mm = 0;             ///< the d that step fits (the camera's skin outside the CT's, mm)
+};
+OffsetModel offset_model(const CtModel& model, const Registration& r, const VerdictThresholds& t) {
+  using Mat7 = Eigen::Matrix<double, 7, 7>;
+  const std::vector<double> sigma = point_sigmas(r.noise, model.target, r.face_points, r.fine);
+  const std::vector<double> white = point_white_sigmas(r.noise, model.target, r.face_points, r.fine);
+  const double per_patch = std::max(1.0, kept_points_per_patch(r.evidence, t, PatchUse::kPoseSpread));
+  Mat7 info = Mat7::Zero(), meat = Mat7::Zero();
+  Eigen::Matrix<double, 7, 1> grad = Eigen::Matrix<double, 7, 1>::Zero();
+  const Mat3 rot = r.fine.ct_to_camera.linear();
+  for (size_t i = 0; i < r.face_points.size() && i < r.fine.match.size() && i < sigma.size(); ++i) {
+    const int m = r.fine.match[i];
+    if (m < 0 || !(std::abs(r.fine.residual_mm[i]) <= 3.0 * sigma[i])) continue;
+    const Vec3 x = r.fine.ct_to_camera * model.target.points[m].cast<double>();
+    const Vec3 n = rot * model.target.normals[m].cast<double>();
+    Eigen::Matrix<double, 7, 1> j;
+    j << x.cross(n), n, -1.0;
+    const double var = sigma[i] * sigma[i];
+    const double w2 = std::min(var, i < white.size() ? white[i] * white[i] : 0.0);
+    const Mat7 jj = j * j.transpose() / var;
+    info += jj;
+    meat += jj * ((per_patch * (var - w2) + w2) / var);
+    grad += j * (-r.fine.residual_mm[i] / var);  // fine's residual is n.(p - x), camera side
+  }
+  OffsetModel o;
+  const Eigen::LDLT<Matrix6> h6(info.topLeftCorner<6, 6>());
+  const Matrix6 inv6 = h6.solve(Matrix6::Identity());
+  o.cov6 = inv6 * meat.topLeftCorner<6, 6>() * inv6;
+  o.bias_per_mm = -h6.solve(info.topRightCorner<6, 1>());
+  const Mat7 inv7 = info.ldlt().solve(Mat7::Identity());
+  const Mat7 cov7 = inv7 * meat * inv7;
+  o.cov7 = cov7.topLeftCorner<6, 6>();
+  o.offset_sd_mm = std::sqrt(cov7(6, 6));
+  const Eigen::Matrix<double, 7, 1> step = -info.ldlt().solve(grad);
+  const Vec3 w = step.head<3>();
+  Rigid motion = Rigid::Identity();
+  if (w.norm() > 0) motion.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+  motion.translation() = step.segment<3>(3);
+  o.refit = motion * r.fine.ct_to_camera;
+  o.offset_mm = -step[6];  // the parameter is n.(x - p) = -d
+  return o;
+}
+
+// Per pose, over `draws` noise seeds each fitted from the truth twice (no offset, then
+// --skin-offset d, the same noise): the measured change of the errors at the TRE targets against the
+// linear bias at the clean fit, the max TRE with the offset against the clean one plus the linear
+// bias, and the predicted spread at the worst target with d fitted over without.
+int run_offset_model(const Args& a, const study::Head& head, const FaceDetector& detector, const RegisterOptions& options) {
+  Args clean = a, offset = a;
+  clean.skin_offset_mm = 0;
+  offset.skin_offset_mm = a.skin_offset_mm != 0 ? a.skin_offset_mm : 0.4;
+  const double d = offset.skin_offset_mm;
+  const std::vector<Vec3>& targets = head.targets;
+  const std::vector<Pose> poses = poses_of(a);
+  int pose_index = 0;
+  std::printf("Skin offset %.2f mm, %d draws per pose, fits from the truth\n\n", d, a.draws);
+  std::printf(
+      "| pose | fits | max TRE, clean (median) | max TRE, offset (median) | clean + linear bias (median) | worst-target shift: "
+      "measured (median) | linear (median) | cosine measured vs linear (median) | max TRE offset / predicted (median) | max TRE "
+      "offset / precision (median) | linear bias / predicted (median) | predicted 6-DoF (median) | predicted, d fitted (median) | "
+      "inflation (median, max) | sd of fitted d (median) | 7-parameter step: fitted d, offset (median) | max TRE, offset (median) | "
+      "fitted d, clean (median) | max TRE, clean (median) "
+      "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const Pose& p : poses) {
+    std::vector<double> tre0, tre1, lin, shift_m, shift_l, cosine, over_pred, over_prec, bias_over, pred6, pred7, infl, sd_d, d1_hat,
+        tre1_7, d0_hat, tre0_7;
+    for (int k = 0; k < a.draws; ++k) {
+      const Draw d0 = draw_from_truth(clean, head, p, pose_index, k, detector, options);
+      const Draw d1 = draw_from_truth(offset, head, p, pose_index, k, detector, options);
+      if (!d0.ok || !d1.ok || !d0.scored.has_fine || !d1.scored.has_fine || !d0.scored.r.fine.converged || !d1.scored.r.fine.converged)
+        continue;
+      const Rigid& truth = d0.sim.scene.pose.ct_to_camera;
+      const Rigid& f0 = d0.scored.r.fine.ct_to_camera;
+      const Rigid& f1 = d1.scored.r.fine.ct_to_camera;
+      const OffsetModel m = offset_model(head.model, d0.scored.r, options.verdict);
+      const Eigen::Matrix<double, 6, 1> xi = m.bias_per_mm * d;
+      double worst_m = 0, worst_l = 0, lin_max = 0, dot = 0, nm = 0, nl = 0;
+      for (const Vec3& t : targets) {
+        const Vec3 x = f0 * t;
+        const Vec3 measured = f1 * t - f0 * t;
+        const Vec3 linear = xi.head<3>().cross(x) + xi.tail<3>();
+        worst_m = std::max(worst_m, measured.norm());
+        worst_l = std::max(worst_l, linear.norm());
+        lin_max = std::max(lin_max, (x + linear - truth * t).norm());
+        dot += measured.dot(linear);
+        nm += measured.squaredNorm();
+        nl += linear.squaredNorm();
+      }
+      const double s6 = spread_at_mm(m.cov6, f0, targets), s7 = spread_at_mm(m.cov7, f0, targets);
+      const double s1 = spread_at_mm(covariance_of(head.model, d1.scored.r, options.verdict), f1, targets);
+      tre0.push_back(d0.scored.tre.max_mm);
+      tre1.push_back(d1.scored.tre.max_mm);
+      lin.push_back(lin_max);
+      shift_m.push_back(worst_m);
+      shift_l.push_back(worst_l);
+      cosine.push_back(nm > 0 && nl > 0 ? dot / std::sqrt(nm * nl) : 0.0);
+      over_pred.push_back(d1.scored.tre.max_mm / s1);
+      over_prec.push_back(d1.scored.tre.max_mm / d1.scored.r.evidence.precision_spread_mm);
+      bias_over.push_back(worst_l / s6);
+      pred6.push_back(s6);
+      pred7.push_back(s7);
+      infl.push_back(s7 / s6);
+      sd_d.push_back(m.offset_sd_mm);
+      const OffsetModel m1 = offset_model(head.model, d1.scored.r, options.verdict);
+      double w0 = 0, w1 = 0;
+      for (const Vec3& t : targets) {
+        w0 = std::max(w0, (m.refit * t - truth * t).norm());
+        w1 = std::max(w1, (m1.refit * t - truth * t).norm());
+      }
+      d0_hat.push_back(m.offset_mm);
+      tre0_7.push_back(w0);
+      d1_hat.push_back(m1.offset_mm);
+      tre1_7.push_back(w1);
+    }
+    ++pose_index;
+    if (tre0.empty()) continue;
+    std::printf(
+        "| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %.2f | %.2f | %.2f | %.3f | %.3f | %.2f, %.2f | %.3f | %+.3f | %.3f | "
+        "%+.3f | "
+        "%.3f |\n",
+        label(p).c_str(), tre0.size(), median(tre0), median(tre1), median(lin), median(shift_m), median(shift_l), median(cosine),
+        median(over_pred), median(over_prec), median(bias_over), median(pred6), median(pred7), median(infl),
+        *std::max_element(infl.begin(), infl.end()), median(sd_d), median(d1_hat), median(tre1_7), median(d0_hat), median(tre0_7));
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int run(int argc, char** argv) {
@@ -527,6 +681,7 @@ int run(int argc, char** argv) {
   study::Head head = study::load_head(args.ct, detector);
   if (args.model_sigma_mm >= 0) head.model.model_sigma_mm = args.model_sigma_mm;
   if (args.sigmas) return run_sigmas(args, head, detector, options);
+  if (args.offset_model) return run_offset_model(args, head, detector, options);
   return args.has_class ? run_class(args, head, detector, options) : run_draws(args, head, detector, options);
 }
 
