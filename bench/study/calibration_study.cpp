@@ -543,8 +543,9 @@ struct OffsetModel {
   Matrix6 cov6 = Matrix6::Zero(), cov7 = Matrix6::Zero();                         ///< pose covariance without / with d fitted
   Eigen::Matrix<double, 6, 1> bias_per_mm = Eigen::Matrix<double, 6, 1>::Zero();  ///< the pose's motion per mm of offset
   double offset_sd_mm = 0;                                                        ///< d's own standard error when fitted
-  Rigid refit = Rigid::Identity();  ///< one weighted Gauss-Newton step of the 7-parameter fit from this fit's pose
-  double offset_mm = 0;             ///< the d that step fits (the camera's skin outside the CT's, mm)
+  Rigid refit = Rigid::Identity();   ///< one weighted Gauss-Newton step of the 7-parameter fit from this fit's pose
+  double offset_mm = 0;              ///< the d that step fits (the camera's skin outside the CT's, mm)
+  Rigid refit6 = Rigid::Identity();  ///< the same step with d held at 0: what the change of weights alone moves
 };
 OffsetModel offset_model(const CtModel& model, const Registration& r, const VerdictThresholds& t) {
   using Mat7 = Eigen::Matrix<double, 7, 7>;
@@ -578,12 +579,16 @@ OffsetModel offset_model(const CtModel& model, const Registration& r, const Verd
   o.cov7 = cov7.topLeftCorner<6, 6>();
   o.offset_sd_mm = std::sqrt(cov7(6, 6));
   const Eigen::Matrix<double, 7, 1> step = -info.ldlt().solve(grad);
-  const Vec3 w = step.head<3>();
-  Rigid motion = Rigid::Identity();
-  if (w.norm() > 0) motion.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
-  motion.translation() = step.segment<3>(3);
-  o.refit = motion * r.fine.ct_to_camera;
+  auto moved = [&](const Eigen::Matrix<double, 6, 1>& xi) {
+    const Vec3 w = xi.head<3>();
+    Rigid motion = Rigid::Identity();
+    if (w.norm() > 0) motion.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+    motion.translation() = xi.tail<3>();
+    return Rigid(motion * r.fine.ct_to_camera);
+  };
+  o.refit = moved(step.head<6>());
   o.offset_mm = -step[6];  // the parameter is n.(x - p) = -d
+  o.refit6 = moved(-h6.solve(grad.head<6>()));
   return o;
 }
 
@@ -605,11 +610,11 @@ int run_offset_model(const Args& a, const study::Head& head, const FaceDetector&
       "measured (median) | linear (median) | cosine measured vs linear (median) | max TRE offset / predicted (median) | max TRE "
       "offset / precision (median) | linear bias / predicted (median) | predicted 6-DoF (median) | predicted, d fitted (median) | "
       "inflation (median, max) | sd of fitted d (median) | 7-parameter step: fitted d, offset (median) | max TRE, offset (median) | "
-      "fitted d, clean (median) | max TRE, clean (median) "
-      "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "fitted d, clean (median) | max TRE, clean (median) | 6-parameter step, max TRE clean (median) "
+      "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Pose& p : poses) {
     std::vector<double> tre0, tre1, lin, shift_m, shift_l, cosine, over_pred, over_prec, bias_over, pred6, pred7, infl, sd_d, d1_hat,
-        tre1_7, d0_hat, tre0_7;
+        tre1_7, d0_hat, tre0_7, tre0_6;
     for (int k = 0; k < a.draws; ++k) {
       const Draw d0 = draw_from_truth(clean, head, p, pose_index, k, detector, options);
       const Draw d1 = draw_from_truth(offset, head, p, pose_index, k, detector, options);
@@ -648,8 +653,9 @@ int run_offset_model(const Args& a, const study::Head& head, const FaceDetector&
       infl.push_back(s7 / s6);
       sd_d.push_back(m.offset_sd_mm);
       const OffsetModel m1 = offset_model(head.model, d1.scored.r, options.verdict);
-      double w0 = 0, w1 = 0;
+      double w0 = 0, w1 = 0, w6 = 0;
       for (const Vec3& t : targets) {
+        w6 = std::max(w6, (m.refit6 * t - truth * t).norm());
         w0 = std::max(w0, (m.refit * t - truth * t).norm());
         w1 = std::max(w1, (m1.refit * t - truth * t).norm());
       }
@@ -657,16 +663,17 @@ int run_offset_model(const Args& a, const study::Head& head, const FaceDetector&
       tre0_7.push_back(w0);
       d1_hat.push_back(m1.offset_mm);
       tre1_7.push_back(w1);
+      tre0_6.push_back(w6);
     }
     ++pose_index;
     if (tre0.empty()) continue;
     std::printf(
         "| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %.2f | %.2f | %.2f | %.3f | %.3f | %.2f, %.2f | %.3f | %+.3f | %.3f | "
-        "%+.3f | "
-        "%.3f |\n",
+        "%+.3f | %.3f | %.3f |\n",
         label(p).c_str(), tre0.size(), median(tre0), median(tre1), median(lin), median(shift_m), median(shift_l), median(cosine),
         median(over_pred), median(over_prec), median(bias_over), median(pred6), median(pred7), median(infl),
-        *std::max_element(infl.begin(), infl.end()), median(sd_d), median(d1_hat), median(tre1_7), median(d0_hat), median(tre0_7));
+        *std::max_element(infl.begin(), infl.end()), median(sd_d), median(d1_hat), median(tre1_7), median(d0_hat), median(tre0_7),
+        median(tre0_6));
     std::fflush(stdout);
   }
   return 0;
