@@ -145,7 +145,7 @@ Capture fuse_frames(const std::vector<Capture>& frames) {
     // away, docs/benchmarks.md "Several frames"); a pixel flickering onto another surface (a jump
     // beyond max(10 mm, 2 % of z), as at an edge) does not.
     std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-    const double median_mm = v[v.size() / 2] * unit_mm, reach_mm = std::max(10.0, 0.02 * median_mm);
+    const double median_mm = v[v.size() / 2] * unit_mm, reach_mm = frame_depth_jump_mm(median_mm);
     double sum = 0;
     int kept = 0;
     for (const uint16_t d : v)

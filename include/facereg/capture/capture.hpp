@@ -2,6 +2,7 @@
 /// camera_intrinsic.json, color/NNNNNN.{jpg,png}, depth/NNNNNN.png (uint16, aligned to colour). @file
 #pragma once
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,11 @@ struct Capture {
   Image<uint16_t> depth;  ///< 0 = no data
   double depth_mm(int x, int y) const { return depth(x, y) * depth_scale * 1000.0; }
 };
+
+/// Between frames of one camera, a pixel whose depth changes by more than this (at depth z_mm) is
+/// on another surface -- flicker at an edge, a head moved by centimetres -- not noise: what
+/// fuse_frames leaves out of a pixel's mean and what the stillness check counts as a jump.
+inline double frame_depth_jump_mm(double z_mm) { return std::max(10.0, 0.02 * z_mm); }
 
 /// Every valid depth pixel back-projected into the camera frame (mm), in pixel order; without
 /// the pixels `skip` marks (non-zero), when given (e.g. find_occluders).
