@@ -200,9 +200,10 @@ int run(int argc, char** argv) {
     double still_s = 0;
     if (args.still && sim.frames.size() > 1) {
       const auto t_still = std::chrono::steady_clock::now();
-      const StillnessCheck check(sim.frames[0]);
       size_t keep = 1;
-      while (keep < sim.frames.size() && check.check(sim.frames[keep]).still) ++keep;
+      check_leading_frames(
+          sim.frames[0], static_cast<int>(sim.frames.size()), [&sim](int k) { return sim.frames[static_cast<size_t>(k)]; },
+          [&keep](Capture&&) { ++keep; });
       still_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_still).count();
       if (keep < sim.frames.size()) ++cut_short, std::printf("|   | still: %zu of %zu frames fused |\n", keep, sim.frames.size());
       sim.frames.resize(keep);

@@ -15,9 +15,6 @@ namespace {
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 using Mat6 = Eigen::Matrix<double, 6, 6>;
 
-// A depth jump beyond this is another surface (the fusion's flicker reach, fuse_frames).
-double reach_mm(double z_mm) { return std::max(10.0, 0.02 * z_mm); }
-
 // Samples closer than this (colour px at 640 px) share their noise and count once in the fit's
 // error. Calibrated on the simulator's still frames (1x 450 mm to 2x 700 mm, static share 0.5):
 // with it noise_mm is 1-1.5 x the motion_rms_mm that noise alone gives (median; at most 2.4 x);
@@ -43,7 +40,7 @@ StillnessCheck::StillnessCheck(const Capture& first, const StillnessOptions& opt
       bool ok = true;
       for (const auto& [dx, dy] : {std::pair{h, 0}, {-h, 0}, {0, h}, {0, -h}}) {
         const double zn = first.depth(x + dx, y + dy) * first_unit_mm_;
-        ok = ok && zn > 0 && std::abs(zn - z0) < reach_mm(z0);
+        ok = ok && zn > 0 && std::abs(zn - z0) < frame_depth_jump_mm(z0);
       }
       if (!ok) continue;
       const Vec3 p = point(x, y);
@@ -76,7 +73,7 @@ FrameMotion StillnessCheck::check(const Capture& frame) const {
     if (!d) continue;
     const Vec3& p = points_[i];
     const double zk = d * unit_mm;
-    if (std::abs(zk - p.z()) > reach_mm(p.z())) {
+    if (std::abs(zk - p.z()) > frame_depth_jump_mm(p.z())) {
       ++jumped;
       continue;
     }
@@ -145,6 +142,20 @@ FrameMotion StillnessCheck::check(const Capture& frame) const {
     m.still = true;
   }
   return m;
+}
+
+std::vector<FrameMotion> check_leading_frames(const Capture& first, int count, const std::function<Capture(int)>& read,
+                                              const std::function<void(Capture&&)>& keep, const StillnessOptions& options) {
+  std::vector<FrameMotion> checks;
+  if (count < 2) return checks;
+  const StillnessCheck still(first, options);
+  for (int k = 1; k < count; ++k) {
+    Capture frame = read(k);
+    checks.push_back(still.check(frame));
+    if (!checks.back().still) break;
+    keep(std::move(frame));
+  }
+  return checks;
 }
 
 }  // namespace facereg

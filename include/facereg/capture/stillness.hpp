@@ -5,6 +5,7 @@
 /// normals, robust weights), and how far it moves the head's surface. @file
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -60,5 +61,12 @@ class StillnessCheck {
   std::vector<Vec3> points_, normals_;
   double patch_samples_ = 1;  ///< samples per independent noise patch
 };
+
+/// The leading run of still frames of a recording, the one rule `register`'s default fuses by
+/// (load_still_capture) and the envelope study's --still mirrors: frames 1 .. count - 1, `read(k)`
+/// giving frame k, each checked against `first` in turn until one moved; `keep` receives each still
+/// frame. Returns every check made (the last that of the frame that moved, if one did).
+std::vector<FrameMotion> check_leading_frames(const Capture& first, int count, const std::function<Capture(int)>& read,
+                                              const std::function<void(Capture&&)>& keep, const StillnessOptions& options = {});
 
 }  // namespace facereg
