@@ -50,6 +50,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include "../../src/core/rigid_step.hpp"
+#include "../../src/verdict/noise_sandwich.hpp"
 #include "facereg/core/error.hpp"
 #include "facereg/core/select.hpp"
 #include "facereg/verdict/stability.hpp"
@@ -552,7 +554,7 @@ OffsetModel offset_model(const CtModel& model, const Registration& r, const Verd
   const std::vector<double> sigma = point_sigmas(r.noise, model.target, r.face_points, r.fine);
   const std::vector<double> white = point_white_sigmas(r.noise, model.target, r.face_points, r.fine);
   const double per_patch = std::max(1.0, kept_points_per_patch(r.evidence, t, PatchUse::kPoseSpread));
-  Mat7 info = Mat7::Zero(), meat = Mat7::Zero();
+  NoiseSandwich<7> fit(per_patch);  // the verdict's own count of the noise (predicted_pose_covariance's)
   Eigen::Matrix<double, 7, 1> grad = Eigen::Matrix<double, 7, 1>::Zero();
   const Mat3 rot = r.fine.ct_to_camera.linear();
   for (size_t i = 0; i < r.face_points.size() && i < r.fine.match.size() && i < sigma.size(); ++i) {
@@ -562,30 +564,19 @@ OffsetModel offset_model(const CtModel& model, const Registration& r, const Verd
     const Vec3 n = rot * model.target.normals[m].cast<double>();
     Eigen::Matrix<double, 7, 1> j;
     j << x.cross(n), n, -1.0;
-    const double var = sigma[i] * sigma[i];
-    const double w2 = std::min(var, i < white.size() ? white[i] * white[i] : 0.0);
-    const Mat7 jj = j * j.transpose() / var;
-    info += jj;
-    meat += jj * ((per_patch * (var - w2) + w2) / var);
-    grad += j * (-r.fine.residual_mm[i] / var);  // fine's residual is n.(p - x), camera side
+    fit.add(j, sigma[i], i < white.size() ? white[i] : 0.0);
+    grad += j * (-r.fine.residual_mm[i] / (sigma[i] * sigma[i]));  // fine's residual is n.(p - x), camera side
   }
   OffsetModel o;
-  const Eigen::LDLT<Matrix6> h6(info.topLeftCorner<6, 6>());
-  const Matrix6 inv6 = h6.solve(Matrix6::Identity());
-  o.cov6 = inv6 * meat.topLeftCorner<6, 6>() * inv6;
-  o.bias_per_mm = -h6.solve(info.topRightCorner<6, 1>());
-  const Mat7 inv7 = info.ldlt().solve(Mat7::Identity());
-  const Mat7 cov7 = inv7 * meat * inv7;
+  const Eigen::LDLT<Matrix6> h6(fit.info.topLeftCorner<6, 6>());
+  o.cov6 = sandwich_covariance(h6, Matrix6(fit.meat.topLeftCorner<6, 6>()));
+  o.bias_per_mm = -h6.solve(fit.info.topRightCorner<6, 1>());
+  const Eigen::LDLT<Mat7> h7(fit.info);
+  const Mat7 cov7 = sandwich_covariance(h7, fit.meat);
   o.cov7 = cov7.topLeftCorner<6, 6>();
   o.offset_sd_mm = std::sqrt(cov7(6, 6));
-  const Eigen::Matrix<double, 7, 1> step = -info.ldlt().solve(grad);
-  auto moved = [&](const Eigen::Matrix<double, 6, 1>& xi) {
-    const Vec3 w = xi.head<3>();
-    Rigid motion = Rigid::Identity();
-    if (w.norm() > 0) motion.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
-    motion.translation() = xi.tail<3>();
-    return Rigid(motion * r.fine.ct_to_camera);
-  };
+  const Eigen::Matrix<double, 7, 1> step = -h7.solve(grad);
+  auto moved = [&](const Eigen::Matrix<double, 6, 1>& xi) { return Rigid(rigid_step(xi) * r.fine.ct_to_camera); };
   o.refit = moved(step.head<6>());
   o.offset_mm = -step[6];  // the parameter is n.(x - p) = -d
   o.refit6 = moved(-h6.solve(grad.head<6>()));

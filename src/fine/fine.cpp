@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "../core/fnv1a.hpp"
+#include "../core/rigid_step.hpp"
 
 namespace facereg {
 
@@ -119,12 +120,8 @@ FineResult fine_register(const FineTarget& target, const std::vector<Vec3>& came
       res.convergence = "degenerate";
       break;
     }
-    const Vec3 omega = xi.head<3>();
-    const double angle = omega.norm();
-    Rigid step = Rigid::Identity();
-    if (angle > 0) step.linear() = Eigen::AngleAxisd(angle, omega / angle).toRotationMatrix();
-    step.translation() = pivot - step.linear() * pivot + xi.tail<3>();
-    a = step * a;
+    const double angle = xi.head<3>().norm();
+    a = rigid_step(xi, pivot) * a;
     if (at_final && angle < o.rotation_tolerance_rad && xi.tail<3>().norm() < o.translation_tolerance_mm) {
       res.converged = true;
       res.convergence = "converged";

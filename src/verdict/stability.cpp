@@ -8,6 +8,7 @@
 
 #include <Eigen/Cholesky>
 
+#include "../core/rigid_step.hpp"
 #include "facereg/core/parallel.hpp"
 #include "facereg/core/select.hpp"
 #include "noise_sandwich.hpp"
@@ -58,16 +59,6 @@ namespace {
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 using Mat6 = Eigen::Matrix<double, 6, 6>;
 
-// Fine's step (rotation xi.head about `pivot`, then translation xi.tail) applied to a camera -> CT map.
-Rigid stepped(const Rigid& cam_to_ct, const Vec6& xi, const Vec3& pivot) {
-  const Vec3 omega = xi.head<3>();
-  const double angle = omega.norm();
-  Rigid step = Rigid::Identity();
-  if (angle > 0) step.linear() = Eigen::AngleAxisd(angle, omega / angle).toRotationMatrix();
-  step.translation() = pivot - step.linear() * pivot + xi.tail<3>();
-  return step * cam_to_ct;
-}
-
 // The fine pose without each block, by one Newton step of fine's own objective (Geman-McClure
 // on the point-to-plane residuals of its final correspondences) from the final pose: the
 // converged full fit has gradient ~0, so leaving block b out leaves -g_b, and the fit of the rest
@@ -115,7 +106,7 @@ std::vector<Rigid> one_step_leave_outs(const FineTarget& target, const std::vect
     const Eigen::LDLT<Mat6> ldlt(h_all - h[b]);
     const Vec6 xi = ldlt.solve(-(g_all - g[b]));
     if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !xi.allFinite()) continue;  // no minimum without b
-    out.push_back(stepped(a, xi, pivot).inverse());
+    out.push_back((rigid_step(xi, pivot) * a).inverse());                                  // fine's step, as fine applies it
   }
   return out;
 }
