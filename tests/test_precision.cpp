@@ -135,6 +135,42 @@ TEST(Precision, PredictedSpreadDoesNotGrowWithTheColourResolution) {
   }
 }
 
+// The rounding error between two depth grids of one scene, per pixel (mm; NaN where either grid
+// has no skin depth): its mean, RMS and correlation at a lag, as the quantisation tests read it.
+struct ErrorField {
+  int width = 0, height = 0, count = 0;
+  std::vector<double> e;
+  double mean = 0, var = 0;
+  double rms() const { return std::sqrt(var); }
+  double rho(int dx, int dy) const {
+    double c = 0;
+    int m = 0;
+    for (int y = std::max(0, -dy); y < height - std::max(0, dy); ++y)
+      for (int x = std::max(0, -dx); x < width - std::max(0, dx); ++x) {
+        const double u = e[static_cast<size_t>(y) * width + x], t = e[static_cast<size_t>(y + dy) * width + x + dx];
+        if (std::isnan(u) || std::isnan(t)) continue;
+        c += (u - mean) * (t - mean);
+        ++m;
+      }
+    return c / m / var;
+  }
+};
+
+template <class Value>
+ErrorField error_field(int width, int height, Value value) {
+  ErrorField f{width, height, 0, std::vector<double>(static_cast<size_t>(width) * height, std::nan(""))};
+  double sum = 0, sum_sq = 0;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const double v = value(x, y);
+      if (std::isnan(v)) continue;
+      f.e[static_cast<size_t>(y) * width + x] = v;
+      sum += v, sum_sq += v * v, ++f.count;
+    }
+  if (f.count) f.mean = sum / f.count, f.var = sum_sq / f.count - f.mean * f.mean;
+  return f;
+}
+
 // predicted_pose_covariance counts the depth unit's quantisation once per point, not per noise
 // patch: the quantisation error e = q(z) - z of the sensor's depth on a face is white (measured on
 // the simulator: same seed, 1 mm units against 0.05 mm ones). On a smooth face one would expect
@@ -151,45 +187,23 @@ TEST(Precision, DepthQuantisationIsWhiteOnTheFace) {
     const Simulation a = simulate(skin, coarse), b = simulate(skin, fine);
     const Image<uint16_t>& qa = a.frames[0].depth;
     const Image<uint16_t>& qb = b.frames[0].depth;
-    const int w = qa.width, h = qa.height;
-    std::vector<double> e(static_cast<size_t>(w) * h, std::nan(""));
-    double sum = 0, sum_sq = 0;
-    int n = 0;
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        if (a.scene.label(x, y) != static_cast<uint8_t>(SceneLabel::kSkin) || !qa(x, y) || !qb(x, y)) continue;
-        const double v = qa(x, y) * 1.0 - qb(x, y) * 0.05;  // mm
-        e[static_cast<size_t>(y) * w + x] = v;
-        sum += v;
-        sum_sq += v * v;
-        ++n;
-      }
-    ASSERT_GT(n, 10000);
-    const double mean = sum / n, var = sum_sq / n - mean * mean;
-    EXPECT_NEAR(std::sqrt(var), 1.0 / std::sqrt(12.0), 0.01) << noise;  // unit / sqrt(12), as NoiseModel has it
-    auto rho = [&](int dx, int dy) {
-      double c = 0;
-      int m = 0;
-      for (int y = std::max(0, -dy); y < h - std::max(0, dy); ++y)
-        for (int x = std::max(0, -dx); x < w - std::max(0, dx); ++x) {
-          const double u = e[static_cast<size_t>(y) * w + x], t = e[static_cast<size_t>(y + dy) * w + x + dx];
-          if (std::isnan(u) || std::isnan(t)) continue;
-          c += (u - mean) * (t - mean);
-          ++m;
-        }
-      return c / m / var;
-    };
+    const ErrorField f = error_field(qa.width, qa.height, [&](int x, int y) {
+      if (a.scene.label(x, y) != static_cast<uint8_t>(SceneLabel::kSkin) || !qa(x, y) || !qb(x, y)) return std::nan("");
+      return qa(x, y) * 1.0 - qb(x, y) * 0.05;  // mm
+    });
+    ASSERT_GT(f.count, 10000);
+    EXPECT_NEAR(f.rms(), 1.0 / std::sqrt(12.0), 0.01) << noise;  // unit / sqrt(12), as NoiseModel has it
     double area = 0;
     for (int dy = -6; dy <= 6; ++dy)
       for (int dx = -6; dx <= 6; ++dx) {
-        const double r = rho(dx, dy);
+        const double r = f.rho(dx, dy);
         area += r;
         if (std::abs(dx) + std::abs(dy) >= 1 && std::max(std::abs(dx), std::abs(dy)) <= 3) {
           EXPECT_LT(std::abs(r), 0.1) << noise << " lag " << dx << "," << dy;
         }
       }
-    std::printf("quantisation error at %.0fx noise: RMS %.3f mm, rho(1,0) %.3f, rho(0,1) %.3f, area %.2f px\n", noise, std::sqrt(var),
-                rho(1, 0), rho(0, 1), area);
+    std::printf("quantisation error at %.0fx noise: RMS %.3f mm, rho(1,0) %.3f, rho(0,1) %.3f, area %.2f px\n", noise, f.rms(), f.rho(1, 0),
+                f.rho(0, 1), area);
     EXPECT_GT(area, 0.6) << noise;
     EXPECT_LT(area, 1.6) << noise;
   }
@@ -256,28 +270,12 @@ TEST(Precision, FusedQuantisationIsWhiteAndAveraged) {
     const Capture qa = fuse_frames(simulate(skin, coarse).frames);
     const Simulation b = simulate(skin, fine);
     const Capture qb = fuse_frames(b.frames);
-    const int w = qa.depth.width, h = qa.depth.height;
-    std::vector<double> e(static_cast<size_t>(w) * h, std::nan(""));
-    double sum = 0, sum_sq = 0;
-    int count = 0;
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        if (b.scene.label(x, y) != static_cast<uint8_t>(SceneLabel::kSkin) || !qa.depth(x, y) || !qb.depth(x, y)) continue;
-        const double v = qa.depth_mm(x, y) - qb.depth_mm(x, y);
-        e[static_cast<size_t>(y) * w + x] = v;
-        sum += v, sum_sq += v * v, ++count;
-      }
-    ASSERT_GT(count, 10000);
-    const double mean = sum / count, rms = std::sqrt(sum_sq / count - mean * mean);
-    double c = 0;
-    int m = 0;
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x + 1 < w; ++x) {
-        const double u = e[static_cast<size_t>(y) * w + x], t = e[static_cast<size_t>(y) * w + x + 1];
-        if (std::isnan(u) || std::isnan(t)) continue;
-        c += (u - mean) * (t - mean), ++m;
-      }
-    const double rho = c / m / (rms * rms);
+    const ErrorField f = error_field(qa.depth.width, qa.depth.height, [&](int x, int y) {
+      if (b.scene.label(x, y) != static_cast<uint8_t>(SceneLabel::kSkin) || !qa.depth(x, y) || !qb.depth(x, y)) return std::nan("");
+      return qa.depth_mm(x, y) - qb.depth_mm(x, y);
+    });
+    ASSERT_GT(f.count, 10000);
+    const double rms = f.rms(), rho = f.rho(1, 0);
     model.frames = n;
     std::printf("%.0fx noise, %d frames fused: quantisation RMS %.3f mm, rho(1,0) %.3f; counted white %.3f mm\n", noise, n, rms, rho,
                 model.white_quantisation_mm());

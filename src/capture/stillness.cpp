@@ -131,8 +131,8 @@ FrameMotion StillnessCheck::check(const Capture& frame) const {
   m.limit_mm = std::clamp(options_.noise_factor * m.noise_mm, options_.max_motion_mm, options_.max_motion_cap_mm);
   char buf[200];
   if (m.jumped_share > options_.max_jumped_share) {
-    std::snprintf(buf, sizeof buf, "%.0f %% of the head's depth jumped beyond 10 mm (limit %.0f %%)", 100 * m.jumped_share,
-                  100 * options_.max_jumped_share);
+    std::snprintf(buf, sizeof buf, "%.0f %% of the head's depth jumped beyond max(10 mm, 2 %% of its depth) (limit %.0f %%)",
+                  100 * m.jumped_share, 100 * options_.max_jumped_share);
     m.why = buf;
   } else if (m.motion_rms_mm > m.limit_mm) {
     std::snprintf(buf, sizeof buf, "the head moved %.2f mm RMS (limit %.2f mm at a noise of %.2f mm)", m.motion_rms_mm, m.limit_mm,
