@@ -39,6 +39,10 @@
 // seed's poses, occluders and noise are the same with and without it; the row's last column says
 // them (offset / RMS @ wavelength, mm).
 //
+// CT: the head (default the sample CT); any volume `register --ct` takes, e.g. the T1 MRI of
+// ../shared/data/mri, is simulated from its own skin and registered against its own model with its
+// own model sigma (study_head.hpp; docs/heads.md, "The whole envelope on the T1").
+//
 // The draw is seeded (default 1): the same N and seed give the same captures. Every capture has a
 // seed of its own, so the occluders' drawn parameters (tube side and bend, tape) vary too. A pose
 // whose face leaves the view (the simulator refuses it) is counted and skipped.

@@ -25,20 +25,23 @@ struct Head {
   std::vector<Vec3> targets;
 };
 
-/// Reads `path` (CT or MR) and prepares it. `as_register`: as `register --ct` / `ct-face` do
-/// (landmarks on the field's edge dropped, the volume's model sigma and modality filled in),
-/// which an MR needs; false: the envelope's calibration model (skin + landmarks as found; on the
-/// sample CT the model sigma is the same 0.15 mm either way).
-inline Head load_head(const std::string& path, const FaceDetector& detector, bool as_register = false) {
+/// Reads `path` (CT or MR) and prepares it. The volume's own facts always: its model sigma (the
+/// verdict's skin-model term, 0.15 mm on the sample CT, 0.2 mm on the 1.6 mm T1), level and
+/// modality, as `register --ct` sets them; a study that left the CT's 0.15 mm on another head
+/// would judge it by the sample CT's skin, not its own. `drop_field_edge`: also drop the
+/// landmarks on the field of view's edge, as `register --ct` / `ct-face` do; false keeps them as
+/// found, the model the envelope's thresholds were calibrated on (on the sample CT that keeps
+/// the lower lip's 55-58, which lie on the volume's bottom slice; the T1 has none there).
+inline Head load_head(const std::string& path, const FaceDetector& detector, bool drop_field_edge = false) {
   VolumeReadInfo read;
   const Volume volume = read_volume(path, {}, &read);
   SkinInfo info;
   Head h;
   h.skin = extract_skin(volume, {}, &info);
   CtFace face = find_ct_face(h.skin, detector);
-  if (as_register) drop_landmarks_at_field_edge(face.landmarks, volume);
+  if (drop_field_edge) drop_landmarks_at_field_edge(face.landmarks, volume);
   h.model = make_ct_model(h.skin, face.landmarks);
-  if (as_register) set_volume_facts(h.model, read, info);
+  set_volume_facts(h.model, read, info);
   TreTargetOptions to;
   to.iso_hu = static_cast<float>(info.iso_hu);
   h.targets = tre_targets(volume, to);

@@ -7,7 +7,8 @@
 //
 //   build/bin/facereg_verdict_study [--no-search] [--datasheet-noise] [--occluders] [--occluder-set LIST] [--noisy-only]
 //                                   [--frames N] [--precision-limit MM] [--cell-chi2-null X] [--scales] [CT] > study.md
-//   (CT default: data/sample/ct.nrrd)
+//   (CT default: data/sample/ct.nrrd; any head volume `register --ct` takes, e.g. an MR, with its own
+//   model sigma: study_head.hpp)
 //
 // --no-search: the landmark route alone (no landmark-free surface search after a refusal), so
 // that every row's TRE is that of the landmark pose the verdict judged. --datasheet-noise: the
@@ -32,12 +33,10 @@
 
 #include "facereg/core/error.hpp"
 #include "facereg/evaluate/evaluate.hpp"
-#include "facereg/face/ct_face.hpp"
 #include "facereg/pipeline/register.hpp"
 #include "facereg/simulate/occluders.hpp"
 #include "facereg/simulate/simulate.hpp"
-#include "facereg/skin/skin.hpp"
-#include "facereg/volume/read_volume.hpp"
+#include "study_head.hpp"
 #include "study_main.hpp"
 
 using namespace facereg;
@@ -129,15 +128,12 @@ int run(int argc, char** argv) {
       return false;
     return true;
   });
-  const Volume ct = read_volume(path);
-  SkinInfo info;
-  const Mesh skin = extract_skin(ct, {}, &info);
   const FaceDetector detector;
-  const CtFace face = find_ct_face(skin, detector);
-  const CtModel model = make_ct_model(skin, face.landmarks);
-  TreTargetOptions to;
-  to.iso_hu = static_cast<float>(info.iso_hu);
-  const std::vector<Vec3> targets = tre_targets(ct, to);
+  // The head as the envelope prepares it: on another head (an MR) its own model sigma, not the CT's.
+  const study::Head head = study::load_head(path, detector);
+  const Mesh& skin = head.skin;
+  const CtModel& model = head.model;
+  const std::vector<Vec3>& targets = head.targets;
   Eigen::AlignedBox3d box;
   for (const Vec3f& v : skin.vertices) box.extend(v.cast<double>());
   const Vec3 centre = box.center();
