@@ -10,6 +10,7 @@
 #include "facereg/simulate/simulate.hpp"
 #include "mri_sample.hpp"
 #include "reg_fixture.hpp"
+#include "sim_options.hpp"
 
 namespace facereg::test {
 namespace {
@@ -64,6 +65,60 @@ TEST(MriRegister, SimulatedT1CapturesRegister) {
     EXPECT_EQ(r.noise.model_sigma_mm, t1.skin_info.model_sigma_mm);
     ASSERT_TRUE(r.ok) << c.what << ": " << r.reason;
     EXPECT_LT(tre.max_mm, 1.5) << c.what;
+  }
+}
+
+// The OR envelope on the T1 (docs/heads.md, "The whole envelope on the T1"): ten still frames fused,
+// as `register` does by default, at poses of envelope seed 1 (bench/study/envelope_study.cpp). The
+// T1's skin has a second layer behind the face (the orbits behind eyelids thinner than its 1.6 mm
+// voxels, the nasal cavity behind a nose cut by the field): the overlap counted it as facing the
+// camera and read 0.38-0.68 on good fits; counted as seen from the camera it reads 0.8-0.99 as the
+// CT's does, and the turned, chin-up fits it refused (0.1-0.8 mm) are accepted. Measured (5.9 s):
+// overlap 0.88 / 0.81 / 0.83 / 1.00, max TRE 0.17 / 0.37 / 0.10 mm accepted, the last refused.
+TEST(MriRegister, EnvelopeCapturesOfTheT1) {
+  const T1Model& m = t1_model();
+  const PreparedHead& t1 = prepared_t1();
+  struct Case {
+    const char* what;
+    Dress dress;
+    TubeSide side;
+    uint64_t seed;  // the envelope's capture seed (seed 1 x 100000 + capture)
+    bool accepted;
+    double min_overlap;
+  };
+  const DrapeEdge none = DrapeEdge::kNone, chin = DrapeEdge::kChin;
+  const Case cases[] = {
+      // envelope seed 1 capture 0: the old overlap read 0.55 here
+      {"turned 44 deg, pitch -22", {-44, -22, 0, 535, 1, none, false, false}, TubeSide::kChest, 100000, true, 0.8},
+      // capture 42 (old overlap 0.38: refused)
+      {"turned 56 deg, chin up 26, tube + tape, 2x", {-56, 26, 0, 463, 2, none, true, true}, TubeSide::kChest, 100042, true, 0.7},
+      // capture 47 (old overlap 0.48: refused)
+      {"turned 45 deg, chin up 25, roll 20, intubated + draped, 2x",
+       {45, 25, 20, 482, 2, chin, true, true},
+       TubeSide::kLeft,
+       100047,
+       true,
+       0.7},
+      // refused by precision (0.81 mm > 0.67 mm at 2x, 650 mm), not by overlap (1.00)
+      {"frontal, 2x, 650 mm", {5, -5, 0, 650, 2, none, false, false}, TubeSide::kChest, 7, false, 0.9},
+  };
+  for (const Case& c : cases) {
+    SimulateOptions so = dressed(c.dress, c.seed);
+    so.tube_side = c.side;
+    so.noise_texture = 0.3;  // as the envelope's captures
+    so.frames = 10;
+    const Simulation sim = simulate(t1.skin, so);
+    const Registration r = register_frames(m.model, sim.frames, detector());
+    const TreStats tre = compute_tre(m.tre_targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
+    print(c.what, r, tre);
+    EXPECT_EQ(r.ok, c.accepted) << c.what << ": " << r.reason;
+    if (!c.accepted) {
+      EXPECT_EQ(r.rule, "precision") << c.what;
+    }
+    if (r.ok) {
+      EXPECT_LT(tre.max_mm, 1.5) << c.what;
+    }
+    EXPECT_GE(r.evidence.overlap, c.min_overlap) << c.what;
   }
 }
 

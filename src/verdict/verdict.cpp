@@ -109,6 +109,45 @@ std::string fmt(double v, int precision = 2) {
   return s.str();
 }
 
+// The CT target's nearest depth over the image at a pose, in cells of kCellPx: which target
+// points the camera could see there. The overlap's "facing" test alone counts a second layer of
+// skin behind the face as facing the camera: an MR's eyelids are thinner than its voxels, so the
+// skin level opens the orbit behind them, and a nose cut by the field of view opens the nasal
+// cavity (the 1.6 mm T1 of ../shared/data: a second layer in 16 % of the face's columns, 0.5 % on
+// the sample CT), and nothing can cover that; nor can anything cover the cheek behind a turned
+// face's nose. 2 px cells hold a 1 mm target sample at 400-700 mm; a point more than 3 mm behind
+// the nearest one in its cell is hidden (the orbit's surface lies 3-10 mm behind the eyelid).
+class NearestDepth {
+ public:
+  static constexpr int kCellPx = 2;
+  static constexpr double kHiddenBehindMm = 3.0;
+  NearestDepth(const FineTarget& target, const Rigid& ct_to_camera, const PinholeCamera& camera)
+      : camera_(camera), width_(camera.width / kCellPx + 1), z_(static_cast<size_t>(width_ * (camera.height / kCellPx + 1)), HUGE_VALF) {
+    for (const Vec3f& p : target.points) {
+      const Vec3 c = ct_to_camera * p.cast<double>();
+      const long i = cell(c);
+      if (i >= 0) z_[static_cast<size_t>(i)] = std::min(z_[static_cast<size_t>(i)], static_cast<float>(c.z()));
+    }
+  }
+  /// Whether camera point `c` is in the image and at most kHiddenBehindMm behind the target's
+  /// nearest point in its cell.
+  bool visible(const Vec3& c) const {
+    const long i = cell(c);
+    return i >= 0 && c.z() <= z_[static_cast<size_t>(i)] + kHiddenBehindMm;
+  }
+
+ private:
+  long cell(const Vec3& c) const {  // -1 outside the image
+    if (c.z() <= 0) return -1;
+    const Eigen::Vector2d px = camera_.project(c);
+    if (!(px.x() >= 0 && px.y() >= 0 && px.x() <= camera_.width - 1 && px.y() <= camera_.height - 1)) return -1;
+    return static_cast<long>(static_cast<int>(px.y()) / kCellPx) * width_ + static_cast<int>(px.x()) / kCellPx;
+  }
+  const PinholeCamera& camera_;
+  int width_;
+  std::vector<float> z_;
+};
+
 }  // namespace
 
 Evidence gather_evidence(const FineTarget& target, const FaceRegion& ct_region, const std::vector<Vec3>& cam_pts, const FineResult& fine,
@@ -178,9 +217,10 @@ Evidence gather_evidence(const FineTarget& target, const FaceRegion& ct_region, 
     e.cell_stats.push_back(out);
   }
 
-  // Overlap of the CT face region facing the camera.
+  // Overlap of the CT face region facing the camera and not hidden behind the target itself.
   const PointIndex cam_index(std::move(mapped));
   const Vec3 cam_centre_ct = cam_to_ct.translation();
+  const NearestDepth nearest_depth(target, fine.ct_to_camera, camera);
   size_t visible = 0, covered = 0;
   for (size_t j = 0; j < target.size(); ++j) {
     const Vec3 y = target.points[j].cast<double>();
@@ -189,9 +229,7 @@ Evidence gather_evidence(const FineTarget& target, const FaceRegion& ct_region, 
     const double dist = ray.norm();
     if (target.normals[j].cast<double>().dot(-ray / dist) < std::cos(70.0 * M_PI / 180.0)) continue;
     const Vec3 yc = fine.ct_to_camera * y;
-    if (yc.z() <= 0) continue;
-    const Eigen::Vector2d px = camera.project(yc);
-    if (px.x() < 0 || px.y() < 0 || px.x() > camera.width - 1 || px.y() > camera.height - 1) continue;
+    if (!nearest_depth.visible(yc)) continue;  // outside the image, or behind the face
     ++visible;
     const float radius = static_cast<float>(std::max(1.5, 3.0 * yc.z() / camera.fx));
     if (cam_index.nearest(target.points[j], radius) >= 0) ++covered;
