@@ -184,7 +184,9 @@ struct VerdictThresholds {
   /// the sensor's RMS from above: 0.84-0.98 measured on the simulated pose set). The MAD estimate
   /// over >= 100 independent noise patches has a relative SE <= 0.12; 1.5 is > 4 SE above 1.
   double max_noise_ratio = 1.5;
-  double min_overlap = 0.5;  ///< genuine: 0.87-0.98 (self-occlusion at 30 deg yaw not modelled)
+  /// Of the CT face points the camera could see at the fitted pose (a depth buffer of the target:
+  /// inner walls behind eyelids or nostrils left out); genuine: 0.81-0.99 on the CT and the T1.
+  double min_overlap = 0.5;
   /// Gross-failure guards only. The CT and camera dlib landmarks disagree by 4-15 mm (median over
   /// the pairs) at the TRUE pose -- a modality gap between the normal-angle CT picture and the
   /// colour photo, not noise -- and the coarse pose is off by up to 26 deg while fine still
