@@ -23,6 +23,11 @@ Reads `facereg_envelope_study --diagnose` outputs (their "fit pipeline" / "fit t
   scripts/ceiling.py outcomes ENVELOPE.md...       per output: registered < 1.5 mm, accepted 1.5-2 mm
                                                    and >= 2 mm, refusals by rule; then every accepted
                                                    fit >= 1.5 mm (row, pose, skin error, rule values)
+  scripts/ceiling.py cells ENVELOPE.md... [--verdict STUDY.md...] [--chi2 X,Y,..] [--bias MM,..]
+                                                   the cell tests re-decided at other limits (cell_chi2
+                                                   at X, biased_cells' floor at MM; "-" = main's) on the
+                                                   fits the other rules pass: accepted, < 1.5 mm,
+                                                   1.5-2 mm, >= 2 mm; the fits the cells alone refuse
   scripts/ceiling.py skin BEFORE.md... -- AFTER.md...
                                                    the same draws without / with `--skin-error`: by
                                                    deformation RMS and noise, accepted before / after
@@ -90,7 +95,10 @@ def read_verdict(path):
             "jk": float(cells[col["TRE spread (mm)"]]), "pred": pred, "misfit": misfit, "prec": pred * misfit,
             "fails": [] if fails == "-" else fails.split(","),
             "genuine": cells[0] in ("none", "offset +0.5 mm", "offset -0.5 mm"),
+            "ratio": float(cells[col["TRE spread (mm)"]]) / pred if pred > 0 else 0.0,
         })
+        if "max cell bias (mm)" in col:
+            fits[-1]["bias"] = float(cells[col["max cell bias (mm)"]])
     return fits
 
 
@@ -361,8 +369,56 @@ def skin(args):
               f"{quantile([f['mean'] for f in fits], 0.5):.2f} | {quantile(ratio, 0.5):.2f} / {max(ratio, default=0):.2f} |")
 
 
+def cells(args):
+    # What the cell tests alone refuse, and what other limits would accept: a fit passes when every
+    # rule but the cells passes and its cell chi2 / worst cell bias are under the limits tried. The
+    # misfit factor (precision) keeps its chi2: precision is among the other rules as printed.
+    # Offline: a fit the cells refused may have been replaced by the search's (see `rules`).
+    def option(name, default):
+        if name not in args:
+            return default
+        k = args.index(name)
+        value = args[k + 1]
+        del args[k:k + 2]
+        return [None if v == "-" else float(v) for v in value.split(",")]
+
+    chi2_limits = option("--chi2", [None])
+    bias_floors = option("--bias", [None])
+    envelope, verdict = split_args(args)
+    fits = [dict(c["pipeline"], source=f"{c['file']}#{c['id']}", skin=c["skin"], row=c["row"]) for p in envelope
+            for c in read_envelope(p) if has_fine(c["pipeline"])]
+    fits += [dict(f, source=f"{p}: {f['change']}, {f['pose']}", skin=f["change"], row=("-", "-")) for p in verdict for f in read_verdict(p)]
+    cell_rules = {"cell_chi2", "biased_cells"}
+    only_cells = [f for f in fits if f["fails"] and set(f["fails"]) <= cell_rules]
+    print(f"{len(fits)} fits; {sum(not f['fails'] for f in fits)} pass every rule; {len(only_cells)} refused by the cells alone\n")
+    print("| cell_chi2 limit | biased_cells floor (mm) | accepted | < 1.5 mm | 1.5-2 mm | >= 2 mm | worst (mm) | gained | gained >= 2 mm |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for x in chi2_limits:
+        for y in bias_floors:
+            def passes(f):
+                rest = set(f["fails"]) - cell_rules
+                chi2_ok = "cell_chi2" not in f["fails"] if x is None else f["chi2"] <= x
+                if y is None:
+                    bias_ok = "biased_cells" not in f["fails"]
+                else:
+                    bias_ok = "biased_cells" not in f["fails"] or ("bias" in f and f["bias"] <= y)
+                return not rest and chi2_ok and bias_ok
+            ok = [f for f in fits if passes(f)]
+            gained = [f for f in ok if f["fails"]]
+            mx = [f["max"] for f in ok]
+            print(f"| {'main' if x is None else x} | {'main' if y is None else y} | {len(ok)} | {sum(m < GOOD for m in mx)} | "
+                  f"{sum(GOOD <= m < WRONG for m in mx)} | {sum(m >= WRONG for m in mx)} | {max(mx, default=0):.2f} | {len(gained)} | "
+                  f"{sum(f['max'] >= WRONG for f in gained)} |")
+    print("\n| fit | skin / change | fails | max TRE | chi2 | max cell bias | pred | prec | max / prec | jk ratio |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for f in sorted(only_cells, key=lambda f: -f["max"]):
+        print(f"| {f['source']} | {f['skin']} | {','.join(f['fails'])} | {f['max']:.2f} | {f['chi2']:.2f} | {f.get('bias', float('nan')):.2f} | "
+              f"{f['pred']:.3f} | {f['prec']:.3f} | {f['max'] / f['prec']:.2f} | {f.get('ratio', float('nan')):.2f} |")
+
+
 if __name__ == "__main__":
-    commands = {"ceiling": lambda a: ceiling(a), "ratios": ratios, "trend": trend, "rules": rules, "null": null, "outcomes": outcomes, "skin": skin}
+    commands = {"ceiling": lambda a: ceiling(a), "ratios": ratios, "trend": trend, "rules": rules, "null": null, "outcomes": outcomes, "skin": skin,
+                "cells": cells}
     if len(sys.argv) < 3 or sys.argv[1] not in commands:
         sys.exit(__doc__)
     commands[sys.argv[1]](sys.argv[2:])
