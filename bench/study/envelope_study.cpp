@@ -8,7 +8,7 @@
 //
 //   build/bin/facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..]
 //                                    [--diagnose] [--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X]
-//                                    [--max-face-points N] [--skin-error] [CT] > envelope.md
+//                                    [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points N] [--skin-error] [CT] > envelope.md
 //
 // --frames F registers each capture from F frames of the still head fused (register_frames; the
 // time per capture then includes the fusing); --static-share the share of the depth noise variance
@@ -27,7 +27,8 @@
 // (scripts/ceiling.py tabulates them: the ceiling of a perfect coarse stage, and the gap by reason).
 // --rerun-jackknife adds the jackknives by fine re-runs beside the verdict's one-step one (slow).
 // --precision-limit sets the `precision` rule's limit (VerdictThresholds::max_predicted_spread_mm),
-// --cell-chi2-null its misfit factor's null (VerdictThresholds::cell_chi2_null);
+// --cell-chi2-null its misfit factor's null (VerdictThresholds::cell_chi2_null); --max-cell-chi2 and
+// --bias-floor the cell tests' limits (VerdictThresholds::max_cell_chi2, bias_floor_mm);
 // --max-face-points the crop's subsampling cap (RegisterOptions::max_face_points).
 //
 // --skin-error gives every capture a CT model error (the patient's skin the camera sees is not the CT's
@@ -86,7 +87,8 @@ struct Args {
 
 const char* const kUsage =
     "usage: facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..] [--diagnose] "
-    "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-face-points N] [--skin-error] [CT]";
+    "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points "
+    "N] [--skin-error] [CT]";
 
 Args parse(int argc, char** argv, VerdictThresholds& verdict) {
   Args a;

@@ -83,9 +83,11 @@ inline std::string failed_rules(const Evidence& e, const VerdictThresholds& t) {
   return out.empty() ? "-" : out;
 }
 
-/// `--precision-limit MM` (VerdictThresholds::max_predicted_spread_mm) and `--cell-chi2-null X`
-/// (VerdictThresholds::cell_chi2_null, the misfit factor's null), for the studies that calibrate
-/// the `precision` rule. True when argv[i] was one of them (i is then past its value).
+/// `--precision-limit MM` (VerdictThresholds::max_predicted_spread_mm), `--cell-chi2-null X`
+/// (VerdictThresholds::cell_chi2_null, the misfit factor's null), `--max-cell-chi2 X` and
+/// `--bias-floor MM` (the cell tests' limits: VerdictThresholds::max_cell_chi2, bias_floor_mm), for
+/// the studies that calibrate the `precision` rule and the cells. True when argv[i] was one of them
+/// (i is then past its value).
 inline bool parse_precision_limit(int argc, char** argv, int& i, VerdictThresholds& t) {
   const std::string s = argv[i];
   if (i + 1 >= argc) return false;
@@ -93,6 +95,10 @@ inline bool parse_precision_limit(int argc, char** argv, int& i, VerdictThreshol
     t.max_predicted_spread_mm = std::atof(argv[++i]);
   } else if (s == "--cell-chi2-null") {
     t.cell_chi2_null = std::atof(argv[++i]);
+  } else if (s == "--max-cell-chi2") {
+    t.max_cell_chi2 = std::atof(argv[++i]);
+  } else if (s == "--bias-floor") {
+    t.bias_floor_mm = std::atof(argv[++i]);
   } else {
     return false;
   }

@@ -6,7 +6,8 @@
 // and never accept a row with max TRE >= 2 mm.
 //
 //   build/bin/facereg_verdict_study [--no-search] [--datasheet-noise] [--occluders] [--occluder-set LIST] [--noisy-only]
-//                                   [--frames N] [--precision-limit MM] [--cell-chi2-null X] [--scales] [CT] > study.md
+//                                   [--frames N] [--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM]
+//                                   [--scales] [CT] > study.md
 //   (CT default: data/sample/ct.nrrd)
 //
 // --no-search: the landmark route alone (no landmark-free surface search after a refusal), so
@@ -17,7 +18,9 @@
 // poses (68 rows: a quicker look at where the measured noise matters most). --frames N: each
 // capture registered from N frames of the still head fused (register_frames), with the
 // simulator's default static noise share. --precision-limit MM: the `precision` rule's limit
-// (VerdictThresholds::max_predicted_spread_mm), --cell-chi2-null X its misfit factor's null
+// (VerdictThresholds::max_predicted_spread_mm), --max-cell-chi2 X / --bias-floor MM the cell tests'
+// limits (VerdictThresholds::max_cell_chi2, bias_floor_mm),
+// --cell-chi2-null X its misfit factor's null
 // (VerdictThresholds::cell_chi2_null). --occluder-set LIST: like --occluders with only the
 // comma-separated occluders of LIST (tube, tape, pads, chin, nose: the drape to the chin or the nose
 // tip). --scales: instead of the changes above, the genuine head and heads stretched 2-5 % along
@@ -64,7 +67,7 @@ struct Change {
 
 const char* const kUsage =
     "usage: facereg_verdict_study [--no-search] [--datasheet-noise] [--occluders] [--occluder-set LIST] [--noisy-only] [--frames N] "
-    "[--precision-limit MM] [--cell-chi2-null X] [--scales] [CT]";
+    "[--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM] [--scales] [CT]";
 
 struct OccluderSet {
   bool tube = false, tape = false, pads = false;
