@@ -8,7 +8,7 @@
 //
 //   build/bin/facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..]
 //                                    [--diagnose] [--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X]
-//                                    [--max-face-points N] [--skin-error] [CT] > envelope.md
+//                                    [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points N] [--skin-error] [CT] > envelope.md
 //
 // --frames F registers each capture from F frames of the still head fused (register_frames; the
 // time per capture then includes the fusing); --static-share the share of the depth noise variance
@@ -27,7 +27,8 @@
 // (scripts/ceiling.py tabulates them: the ceiling of a perfect coarse stage, and the gap by reason).
 // --rerun-jackknife adds the jackknives by fine re-runs beside the verdict's one-step one (slow).
 // --precision-limit sets the `precision` rule's limit (VerdictThresholds::max_predicted_spread_mm),
-// --cell-chi2-null its misfit factor's null (VerdictThresholds::cell_chi2_null);
+// --cell-chi2-null its misfit factor's null (VerdictThresholds::cell_chi2_null); --max-cell-chi2 and
+// --bias-floor the cell tests' limits (VerdictThresholds::max_cell_chi2, bias_floor_mm);
 // --max-face-points the crop's subsampling cap (RegisterOptions::max_face_points).
 //
 // --skin-error gives every capture a CT model error (the patient's skin the camera sees is not the CT's
@@ -90,7 +91,8 @@ struct Args {
 
 const char* const kUsage =
     "usage: facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..] [--diagnose] "
-    "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-face-points N] [--skin-error] [CT]";
+    "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points "
+    "N] [--skin-error] [CT]";
 
 Args parse(int argc, char** argv, VerdictThresholds& verdict) {
   Args a;
@@ -136,11 +138,12 @@ void print_fit(const char* label, const Registration& r, const std::vector<Vec3>
   if (has_fine) {
     const TreStats t = compute_tre(targets, r.fine.ct_to_camera, truth);
     std::printf(
-        " max=%.3f mean=%.3f pred=%.4f misfit=%.3f prec=%.4f chi2=%.3f jk=%.4f ratio=%.3f z=%.0f scale=%.3f points=%zu "
-        "shape=%.4f,%.4f,%.4f se=%.4f,%.4f,%.4f fails=%s",
-        t.max_mm, t.mean_mm, e.predicted_spread_mm, e.misfit_factor, e.precision_spread_mm, e.cell_chi2, e.tre_spread_mm, e.spread_ratio,
-        e.median_depth_mm, r.noise.scale, e.face_points, e.shape_scale.x(), e.shape_scale.y(), e.shape_scale.z(), e.shape_scale_se.x(),
-        e.shape_scale_se.y(), e.shape_scale_se.z(), study::failed_rules(e, thresholds).c_str());
+        " max=%.3f mean=%.3f pred=%.4f misfit=%.3f prec=%.4f chi2=%.3f bias=%.3f cellz=%.2f jk=%.4f ratio=%.3f z=%.0f scale=%.3f "
+        "points=%zu shape=%.4f,%.4f,%.4f se=%.4f,%.4f,%.4f fails=%s",
+        t.max_mm, t.mean_mm, e.predicted_spread_mm, e.misfit_factor, e.precision_spread_mm, e.cell_chi2, e.max_cell_bias_mm,
+        e.max_cell_bias_z, e.tre_spread_mm, e.spread_ratio, e.median_depth_mm, r.noise.scale, e.face_points, e.shape_scale.x(),
+        e.shape_scale.y(), e.shape_scale.z(), e.shape_scale_se.x(), e.shape_scale_se.y(), e.shape_scale_se.z(),
+        study::failed_rules(e, thresholds).c_str());
   }
   std::printf(" |\n");
 }

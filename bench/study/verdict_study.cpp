@@ -6,7 +6,8 @@
 // and never accept a row with max TRE >= 2 mm.
 //
 //   build/bin/facereg_verdict_study [--no-search] [--datasheet-noise] [--occluders] [--occluder-set LIST] [--noisy-only]
-//                                   [--frames N] [--precision-limit MM] [--cell-chi2-null X] [--scales] [CT] > study.md
+//                                   [--frames N] [--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM]
+//                                   [--scales] [CT] > study.md
 //   (CT default: data/sample/ct.nrrd; any head volume `register --ct` takes, e.g. an MR, with its own
 //   model sigma: study_head.hpp)
 //
@@ -18,7 +19,9 @@
 // poses (68 rows: a quicker look at where the measured noise matters most). --frames N: each
 // capture registered from N frames of the still head fused (register_frames), with the
 // simulator's default static noise share. --precision-limit MM: the `precision` rule's limit
-// (VerdictThresholds::max_predicted_spread_mm), --cell-chi2-null X its misfit factor's null
+// (VerdictThresholds::max_predicted_spread_mm), --max-cell-chi2 X / --bias-floor MM the cell tests'
+// limits (VerdictThresholds::max_cell_chi2, bias_floor_mm),
+// --cell-chi2-null X its misfit factor's null
 // (VerdictThresholds::cell_chi2_null). --occluder-set LIST: like --occluders with only the
 // comma-separated occluders of LIST (tube, tape, pads, chin, nose: the drape to the chin or the nose
 // tip). --scales: instead of the changes above, the genuine head and heads stretched 2-5 % along
@@ -63,7 +66,7 @@ struct Change {
 
 const char* const kUsage =
     "usage: facereg_verdict_study [--no-search] [--datasheet-noise] [--occluders] [--occluder-set LIST] [--noisy-only] [--frames N] "
-    "[--precision-limit MM] [--cell-chi2-null X] [--scales] [CT]";
+    "[--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM] [--scales] [CT]";
 
 struct OccluderSet {
   bool tube = false, tape = false, pads = false;
@@ -180,9 +183,10 @@ int run(int argc, char** argv) {
   }
 
   std::printf(
-      "| change | pose | seed | path | verdict | TRE mean / max (mm) | noise ratio | max cell z | cells | cell chi2 | TRE spread (mm) | "
+      "| change | pose | seed | path | verdict | TRE mean / max (mm) | noise ratio | max cell z | max cell bias (mm) | cells | cell chi2 | "
+      "TRE spread (mm) | "
       "predicted spread (mm) | misfit factor | noise scale (measured) | shape scale u / v / w (SE) | rules failed |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   int genuine = 0, genuine_ok = 0, genuine_noisy = 0, genuine_noisy_ok = 0, accepted = 0, wrong_accepted = 0, wrong = 0, wrong_refused = 0;
   double worst_accepted = 0;
   for (const Change& c : changes) {
@@ -218,10 +222,10 @@ int run(int argc, char** argv) {
         char shape[96];
         std::snprintf(shape, sizeof shape, "%.3f / %.3f / %.3f (%.3f / %.3f / %.3f)", e.shape_scale.x(), e.shape_scale.y(),
                       e.shape_scale.z(), e.shape_scale_se.x(), e.shape_scale_se.y(), e.shape_scale_se.z());
-        std::printf("| %s | %s | %llu | %s | %s | %s | %.2f | %.1f | %d | %.2f | %.2f | %.3f | %.3f | %.2f (%.2f) | %s | %s |\n", c.name,
-                    pose, static_cast<unsigned long long>(seed), path_taken.c_str(), verdict.c_str(), tre, e.noise_ratio, e.max_cell_bias_z,
-                    e.cells, e.cell_chi2, e.tre_spread_mm, e.predicted_spread_mm, e.misfit_factor, r.noise.scale, r.noise.measured_scale,
-                    shape, has_fine ? study::failed_rules(e, options.verdict).c_str() : "-");
+        std::printf("| %s | %s | %llu | %s | %s | %s | %.2f | %.1f | %.2f | %d | %.2f | %.2f | %.3f | %.3f | %.2f (%.2f) | %s | %s |\n",
+                    c.name, pose, static_cast<unsigned long long>(seed), path_taken.c_str(), verdict.c_str(), tre, e.noise_ratio,
+                    e.max_cell_bias_z, e.max_cell_bias_mm, e.cells, e.cell_chi2, e.tre_spread_mm, e.predicted_spread_mm, e.misfit_factor,
+                    r.noise.scale, r.noise.measured_scale, shape, has_fine ? study::failed_rules(e, options.verdict).c_str() : "-");
         std::fflush(stdout);
         if (c.genuine && p.noise == 1) {
           ++genuine;
