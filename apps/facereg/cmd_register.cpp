@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "advice_json.hpp"
 #include "commands.hpp"
 #include "facereg/core/error.hpp"
 #include "facereg/core/output_file.hpp"
@@ -139,6 +140,7 @@ nlohmann::json registration_json(const Registration& r, const CtModel& model, co
          "errors that moves the targets > 1 mm; a reading within its noise does not prove the camera right (target_shift_se_mm "
          "is 0.5-2 mm at 450-700 mm at the datasheet noise, to ~5 mm at 2x): calibrate the camera's depth (docs/verdict.md). "
          "corrected_capture_depth_scale is the capture's depth_scale divided by the reading"}};
+  if (r.advice.computed) j["advice"] = advice_json(r.advice);
   j["ct"] = a.ct_model.empty() ? a.ct : a.ct_model;
   j["model"] = {{"modality", model.modality}, {"skin_level", model.iso_hu}, {"model_sigma_mm", model.model_sigma_mm}};
   return j;

@@ -8,7 +8,7 @@
 //
 //   build/bin/facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..]
 //                                    [--diagnose] [--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X]
-//                                    [--max-face-points N] [--skin-error] [CT] > envelope.md
+//                                    [--max-face-points N] [--skin-error] [--retry-advised] [CT] > envelope.md
 //
 // --frames F registers each capture from F frames of the still head fused (register_frames; the
 // time per capture then includes the fusing); --static-share the share of the depth noise variance
@@ -39,6 +39,12 @@
 // seed's poses, occluders and noise are the same with and without it; the row's last column says
 // them (offset / RMS @ wavelength, mm).
 //
+// --retry-advised re-captures every capture `precision` refused as its advice says (verdict/advice.hpp):
+// the same pose, occluders, noise level and frames, the camera moved along its axis so that the face's
+// median depth is the advised one, a new noise seed (the capture's + kRetrySeed); its line says the
+// advice's predicted spread beside the one the re-capture measured, and the summary gives the protocol
+// "capture; if refused for precision, re-capture at the advised distance" over the draw.
+//
 // The draw is seeded (default 1): the same N and seed give the same captures. Every capture has a
 // seed of its own, so the occluders' drawn parameters (tube side and bend, tape) vary too. A pose
 // whose face leaves the view (the simulator refuses it) is counted and skipped.
@@ -46,6 +52,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <random>
 #include <string>
 #include <utility>
@@ -75,6 +82,7 @@ struct Args {
   bool diagnose = false;
   bool rerun_jackknife = false;
   bool skin_error = false;
+  bool retry_advised = false;
   int frames = 1;
   bool still = false;  // --still: fuse only the leading still frames (StillnessCheck), as `register` does by default
   size_t max_face_points = RegisterOptions{}.max_face_points;
@@ -86,7 +94,8 @@ struct Args {
 
 const char* const kUsage =
     "usage: facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..] [--diagnose] "
-    "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-face-points N] [--skin-error] [CT]";
+    "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-face-points N] [--skin-error] [--retry-advised] "
+    "[CT]";
 
 Args parse(int argc, char** argv, VerdictThresholds& verdict) {
   Args a;
@@ -106,6 +115,8 @@ Args parse(int argc, char** argv, VerdictThresholds& verdict) {
       a.rerun_jackknife = true;
     else if (s == "--skin-error")
       a.skin_error = true;
+    else if (s == "--retry-advised")
+      a.retry_advised = true;
     else if (s == "--max-face-points" && i + 1 < argc)
       a.max_face_points = static_cast<size_t>(std::max(1000L, std::atol(argv[++i])));
     else if (s == "--save" && i + 1 < argc)
@@ -154,6 +165,32 @@ void draw_skin_error(SimulateOptions& so) {
   so.skin_deform_wavelength_mm = uniform(20.0, 60.0);
 }
 
+// --still: the frames `register` would fuse by default (load_still_capture): the leading run
+// still against frame 0. Returns the seconds the check took; counts a capture cut short.
+double keep_still_frames(Simulation& sim, int& cut_short) {
+  if (sim.frames.size() <= 1) return 0;
+  const auto t_still = std::chrono::steady_clock::now();
+  size_t keep = 1;
+  check_leading_frames(
+      sim.frames[0], static_cast<int>(sim.frames.size()), [&sim](int k) { return sim.frames[static_cast<size_t>(k)]; },
+      [&keep](Capture&&) { ++keep; });
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_still).count();
+  if (keep < sim.frames.size()) ++cut_short, std::printf("|   | still: %zu of %zu frames fused |\n", keep, sim.frames.size());
+  sim.frames.resize(keep);
+  return seconds;
+}
+
+// The re-captures' noise seeds: apart from every capture's own (seed x 100000 + i).
+constexpr uint64_t kRetrySeed = 1000000000ULL;
+
+// --retry-advised's tally: the re-captures of the captures `precision` refused.
+struct Retries {
+  int tried = 0, expected = 0, left_view = 0, registered = 0, good = 0, wrong_accepted = 0;
+  int good_by_noise[2] = {0, 0};
+  std::map<std::string, int> refused;           // by rule (or stage)
+  std::vector<double> predicted_over_measured;  // the advice's spread / the re-capture's precision spread
+};
+
 }  // namespace
 
 int run(int argc, char** argv) {
@@ -173,6 +210,7 @@ int run(int argc, char** argv) {
       "error (mm) |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   Group all, by[study::kOccluderLevels][2];
+  Retries retries;
   int out_of_view = 0, cut_short = 0;
   std::vector<double> seconds;
   for (int i = 0; i < args.n; ++i) {
@@ -197,17 +235,7 @@ int run(int argc, char** argv) {
         write_capture(args.save + "/capture_" + std::to_string(i), sim.frames[f], static_cast<int>(f));
     // --still: the frames `register` would fuse by default (load_still_capture): the leading run
     // still against frame 0; its time counts in the capture's.
-    double still_s = 0;
-    if (args.still && sim.frames.size() > 1) {
-      const auto t_still = std::chrono::steady_clock::now();
-      size_t keep = 1;
-      check_leading_frames(
-          sim.frames[0], static_cast<int>(sim.frames.size()), [&sim](int k) { return sim.frames[static_cast<size_t>(k)]; },
-          [&keep](Capture&&) { ++keep; });
-      still_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_still).count();
-      if (keep < sim.frames.size()) ++cut_short, std::printf("|   | still: %zu of %zu frames fused |\n", keep, sim.frames.size());
-      sim.frames.resize(keep);
-    }
+    const double still_s = args.still ? keep_still_frames(sim, cut_short) : 0.0;
     study::Scored scored = study::register_and_score(model, targets, sim, sim.scene.pose.ct_to_camera, detector, options);
     scored.seconds += still_s;
     const Registration& r = scored.r;
@@ -273,6 +301,42 @@ int run(int argc, char** argv) {
       print_fit("pipeline", r, targets, sim.scene.pose.ct_to_camera, options.verdict);
       print_fit("truth", register_frames(model, sim.frames, detector, oracle), targets, sim.scene.pose.ct_to_camera, options.verdict);
     }
+    if (args.retry_advised && !r.ok && r.rule == "precision" && r.advice.computed) {
+      // The protocol's second capture: as the refusal's advice says.
+      const CaptureAdvice& a = r.advice;
+      SimulateOptions again = so;
+      again.distance_mm = so.distance_mm + (a.advised_depth_mm - r.evidence.median_depth_mm);
+      again.seed = so.seed + kRetrySeed;
+      ++retries.tried;
+      retries.expected += a.passes_at_advised;
+      Simulation sim2;
+      try {
+        sim2 = simulate(skin, again);
+      } catch (const InputError&) {
+        ++retries.left_view;
+        std::printf("|   | retry: the face leaves the view at %.0f mm |\n", again.distance_mm);
+        continue;
+      }
+      if (args.still) keep_still_frames(sim2, cut_short);
+      const study::Scored s2 = study::register_and_score(model, targets, sim2, sim2.scene.pose.ct_to_camera, detector, options);
+      const Registration& r2 = s2.r;
+      const bool good = r2.ok && s2.tre.max_mm < 1.5;
+      retries.registered += r2.ok;
+      retries.good += good;
+      retries.good_by_noise[noise] += good;
+      retries.wrong_accepted += r2.ok && s2.tre.max_mm >= 2.0;
+      if (!r2.ok) ++retries.refused[s2.outcome()];
+      if (s2.has_fine && r2.evidence.precision_spread_mm > 0)
+        retries.predicted_over_measured.push_back(a.predicted_at_advised_mm / r2.evidence.precision_spread_mm);
+      std::printf(
+          "|   | retry %d: advised face depth %.0f mm (was %.0f; nearest %.0f by %s), distance %.0f mm, expected to pass %d, predicted "
+          "%.3f mm; re-capture: %s, face depth %.0f mm, precision %.3f mm, max TRE %s mm, frames %d |\n",
+          i, a.advised_depth_mm, r.evidence.median_depth_mm, a.nearest_mm, a.nearest_by_frame ? "frame" : "sensor", again.distance_mm,
+          a.passes_at_advised ? 1 : 0, a.predicted_at_advised_mm, r2.ok ? "ok" : ("refused (" + s2.outcome() + ")").c_str(),
+          r2.evidence.median_depth_mm, r2.evidence.precision_spread_mm, s2.has_fine ? std::to_string(s2.tre.max_mm).c_str() : "-",
+          r2.noise.frames);
+      if (args.diagnose && !r2.ok) std::printf("|   | retry %d why: %s |\n", i, r2.reason.c_str());
+    }
     std::fflush(stdout);
   }
 
@@ -295,6 +359,23 @@ int run(int argc, char** argv) {
       all.captures, out_of_view, all.registered, all.good, pct, all.wrong_accepted, median(seconds), quantile(seconds, 0.9),
       seconds.empty() ? 0.0 : *std::max_element(seconds.begin(), seconds.end()));
   if (args.still) std::printf("Stillness check (--still): %d captures fused fewer than %d frames.\n", cut_short, args.frames);
+  if (args.retry_advised) {
+    std::string again;
+    for (const auto& [rule, count] : retries.refused) again += (again.empty() ? "" : ", ") + rule + " " + std::to_string(count);
+    const std::vector<double>& q = retries.predicted_over_measured;
+    std::printf(
+        "Re-captured at the advised distance (--retry-advised): %d refused by precision (%d expected to pass by their advice; %d left the "
+        "view); registered %d, with max TRE < 1.5 mm %d (1x %d, 2x %d), accepted with max TRE >= 2 mm %d; refused again: %s. The "
+        "advice's predicted spread / the re-capture's precision spread: median %.3f, 10th-90th percentile %.3f-%.3f (n %zu).\n",
+        retries.tried, retries.expected, retries.left_view, retries.registered, retries.good, retries.good_by_noise[0],
+        retries.good_by_noise[1], retries.wrong_accepted, again.empty() ? "none" : again.c_str(), q.empty() ? 0.0 : median(q),
+        q.empty() ? 0.0 : quantile(q, 0.1), q.empty() ? 0.0 : quantile(q, 0.9), q.size());
+    const int good = all.good + retries.good;
+    std::printf(
+        "Protocol \"capture; if refused for precision, re-capture at the advised distance\": registered with max TRE < 1.5 mm %d of %d "
+        "(%.1f %%), accepted with max TRE >= 2 mm %d.\n",
+        good, all.captures, all.captures ? 100.0 * good / all.captures : 0.0, all.wrong_accepted + retries.wrong_accepted);
+  }
   return all.wrong_accepted == 0 && pct >= 95.0 ? 0 : 1;
 }
 

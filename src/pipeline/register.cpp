@@ -217,8 +217,18 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
     gather_shape_scale(model.target, model.region.frame, face, reg.fine, sigma, white, o.verdict, reg.evidence);
   }
   const Verdict v = decide(reg.evidence, o.verdict);
+  reg.advice = CaptureAdvice{};
+  if (reg.fine.converged) {
+    FaceInFrame in_frame = face_in_frame(face, cap.camera);
+    in_frame.distance_exponent = spread_distance_exponent(
+        model.target, face, reg.fine, reg.noise, kept_points_per_patch(reg.evidence, o.verdict, PatchUse::kPoseSpread), model.probes);
+    reg.advice = advise_capture(reg.evidence, reg.noise, o.verdict, in_frame, o.advice);
+  }
   reg.timing.verdict_s += since(t);
   reg.rule = v.rule;
+  // A `precision` refusal is one capture's information limit at this pose: say how to capture the
+  // face so that it passes.
+  if (!v.ok && v.rule == "precision" && reg.advice.computed) return refuse("verdict", v.reason + "; " + advice_sentence(reg.advice));
   if (!v.ok) return refuse("verdict", v.reason);
   reg.ok = true;
   reg.stage.clear();
@@ -389,6 +399,7 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
   reg.coarse = CoarseResult{};
   reg.fine = FineResult{};
   reg.evidence = Evidence{};
+  reg.advice = CaptureAdvice{};
   reg.rule.clear();
   t = Clock::now();
   if (early_search.valid()) {

@@ -20,6 +20,7 @@
 #include "facereg/fine/face_region.hpp"
 #include "facereg/fine/fine.hpp"
 #include "facereg/skin/skin.hpp"
+#include "facereg/verdict/advice.hpp"
 #include "facereg/verdict/stability.hpp"
 #include "facereg/verdict/verdict.hpp"
 #include "facereg/volume/read_volume.hpp"
@@ -104,6 +105,8 @@ struct RegisterOptions {
   CoarseOptions coarse;
   FineOptions fine;  ///< noise_sigma_mm is set from the noise model per capture
   VerdictThresholds verdict;
+  /// How the advice on a fit's `precision` is bounded (advice.hpp): the nearest distance, the margin.
+  AdviceOptions advice;
   /// No face in the colour frame nor the depth surface (a head turned beyond ~35 deg), or a
   /// landmark pose that fine and the verdict refused (the landmarks of a turned face can be far
   /// off): search the pose over the surface before refusing (surface_search.hpp).
@@ -145,6 +148,9 @@ struct Registration {
   FineResult fine;
   Evidence evidence;
   Stability stability;
+  /// What would bring the fit's `precision` spread under the limit (advice.hpp), computed for every
+  /// fit that gave a predicted spread, accepted or not; a `precision` refusal's reason says it.
+  CaptureAdvice advice;
   NoiseModel noise;
   std::vector<Vec3> face_points;      ///< camera mm, the cropped face points fine registered
   size_t occluder_pixels = 0;         ///< depth pixels find_occluders removed

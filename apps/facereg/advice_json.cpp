@@ -1,0 +1,34 @@
+// registration.json's "advice" (advice_json.hpp).
+#include "advice_json.hpp"
+
+namespace facereg::cli {
+
+nlohmann::json advice_json(const CaptureAdvice& a) {
+  nlohmann::json j = {
+      {"face_depth_mm", a.face_depth_mm},  // the face's median depth now
+      {"precision_spread_mm", a.precision_spread_mm},
+      {"limit_mm", a.limit_mm},
+      {"noise_share", a.noise_share},  // of precision_spread_mm^2: what the distance moves (the rest is the misfit's)
+      {"limit_face_depth_mm", a.limit_depth_mm},
+      {"advised_face_depth_mm", a.advised_depth_mm},
+      {"predicted_at_advised_mm", a.predicted_at_advised_mm},
+      {"expected_to_pass_at_advised", a.passes_at_advised},
+      {"nearest_face_depth_mm", a.nearest_mm},
+      {"nearest_set_by", a.nearest_by_frame ? "colour_frame" : "sensor"},
+      {"frames_fused", a.frames},
+      {"note",
+       "predicted from this capture's own measured noise, predicted spread and misfit factor (docs/verdict.md, \"Advice\"): the "
+       "spread `precision` tests at other distances of the camera along its axis (the sensor noise ~ z^2, the independent noise "
+       "patches on the face ~ 1 / z^2: ~ z^3, the misfit's share held), limit_face_depth_mm where it reaches limit_mm, "
+       "advised_face_depth_mm where it reaches 0.9 x limit_mm (not nearer than nearest_face_depth_mm: the D415's range or the "
+       "face leaving the colour frame). A prediction, not a promise: the re-capture is judged afresh"}};
+  if (a.static_share >= 0) {
+    j["static_noise_share"] = a.static_share;  // of one frame's noise variance, repeated from frame to frame (measured fusion)
+    j["frames_needed"] = a.frames_needed;      // 0: no burst up to max_frames reaches 0.9 x limit at this distance
+    j["max_frames"] = a.max_frames;
+    j["predicted_at_max_frames_mm"] = a.predicted_at_max_frames_mm;
+  }
+  return j;
+}
+
+}  // namespace facereg::cli
