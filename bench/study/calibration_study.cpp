@@ -43,6 +43,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -90,6 +91,7 @@ struct Args {
   bool has_class = false;
   bool sigmas = false;        ///< --sigmas: the per-point sigma against the simulator's, by incidence
   bool offset_model = false;  ///< --offset-model: a uniform skin offset, linearised, against the measured (issue 8)
+  bool offset_cause = false;  ///< --offset-cause: what the offset a 7-parameter fit reads is made of (issue 8)
   Pose klass{};
   uint64_t first = 0, last = 0;
   double model_sigma_mm = -1;  ///< --model-sigma: the CT model's error floor the noise model assumes (a diagnostic; < 0 = the head's)
@@ -105,6 +107,7 @@ const char* const kUsage =
     "           [--bare] [CT]\n"
     "       facereg_calibration_study --sigmas [--draws K] [--pose ...]... [CT]\n"
     "       facereg_calibration_study --offset-model [--skin-offset MM] [--draws K] [--pose ...]... [CT]\n"
+    "       facereg_calibration_study --offset-cause [--skin-offset MM] [--draws K] [--bare] [--pose ...]... [CT]\n"
     "       facereg_calibration_study --class YAW,PITCH,MM,NOISE,OCCLUDERS --seeds FIRST-LAST [--precision-limit MM] [--cell-chi2-null X] "
     "[CT]";
 
@@ -142,6 +145,10 @@ Args parse(int argc, char** argv, VerdictThresholds& verdict) {
     }
     if (s == "--offset-model") {
       a.offset_model = true;
+      return true;
+    }
+    if (s == "--offset-cause") {
+      a.offset_cause = true;
       return true;
     }
     if (i + 1 >= argc) return false;
@@ -670,6 +677,269 @@ int run_offset_model(const Args& a, const study::Head& head, const FaceDetector&
   return 0;
 }
 
+// --offset-cause (issue 8, session 11): where the offset a 7-parameter fit reads on a capture comes
+// from. Every fitted inlier's residual at the TRUE pose splits exactly into the capture's error
+// (n . (p - p_true), p_true the noise-free point of the same pixel: noise and quantisation) and the
+// geometry (n . (p_true - m): the rendered skin against the matched CT sample's tangent plane, an
+// offset the draw was given included). The same weighted 7-parameter least squares (pose + a
+// uniform offset, predicted_pose_covariance's weights 1 / sigma_i^2 on |r| <= 3 sigma_i) read on
+// each part says which carries the reading; beside them the reading at fine's pose, without the
+// points near a depth edge (within kEdgePx of an invalid or background pixel), and under fine's own
+// Geman-McClure weights.
+struct OffsetRow {
+  Eigen::Matrix<double, 7, 1> j;
+  double sigma = 0, white = 0, w_gm = 0;
+  double r_fine = 0, r_truth = 0, noise = 0;
+  bool near_edge = false;
+  bool inner_true = false, inner_seen = false;  ///< inside the face region shrunk by kInnerMm: the true point, the captured one
+  double incidence_deg = 0;                     ///< between the camera ray and the matched CT normal
+  /// The same point's row on the TRUE skin: the derivative at the noise-free point and its own normal,
+  /// and the capture error along that normal (the regression nearest-sample matching would be
+  /// without the noise moving the match).
+  Eigen::Matrix<double, 7, 1> j_true;
+  double noise_true = 0;
+  double cut_sigmas = 0;  ///< |fine's residual| / sigma: the verdict's fits keep <= 3
+};
+constexpr double kInnerMm = 6.0;
+constexpr int kIncidenceBins = 6;
+constexpr double kIncidenceEdges[kIncidenceBins + 1] = {0, 20, 35, 50, 60, 70, 90};
+struct IncidenceBin {
+  double share = 0, noise = 0, geometry = 0, noise_mean = 0, sigma = 0;
+  size_t n = 0;
+};
+constexpr int kEdgePx = 4;
+
+// The offset d (camera skin outside the CT's, mm) fitted beside the pose to `value(row)` over
+// the rows `keep` selects, weighed 1 / sigma^2 (or fine's GM weight), and its standard error
+// (the verdict's count of the noise). NaN when the rows do not determine it.
+template <class Value, class Keep>
+std::pair<double, double> read_offset(const std::vector<OffsetRow>& rows, double per_patch, Value value, Keep keep, bool gm = false) {
+  using Mat7 = Eigen::Matrix<double, 7, 7>;
+  NoiseSandwich<7> fit(per_patch);
+  Mat7 h = Mat7::Zero();
+  Eigen::Matrix<double, 7, 1> g = Eigen::Matrix<double, 7, 1>::Zero();
+  for (const OffsetRow& row : rows) {
+    if (!keep(row)) continue;
+    fit.add(row.j, row.sigma, row.white);
+    const double w = gm ? row.w_gm : 1.0 / (row.sigma * row.sigma);
+    h += w * row.j * row.j.transpose();
+    g += w * value(row) * row.j;
+  }
+  const Eigen::LDLT<Mat7> ldlt(h), info(fit.info);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (ldlt.info() != Eigen::Success || info.info() != Eigen::Success) return {nan, nan};
+  const Mat7 cov = sandwich_covariance(info, fit.meat);
+  return {ldlt.solve(g)[6], std::sqrt(std::max(0.0, cov(6, 6)))};
+}
+
+// Mean and its standard error over draws.
+std::pair<double, double> mean_se(const std::vector<double>& v) {
+  if (v.size() < 2) return {v.empty() ? 0.0 : v[0], 0.0};
+  double m = 0, ss = 0;
+  for (double x : v) m += x / static_cast<double>(v.size());
+  for (double x : v) ss += (x - m) * (x - m);
+  return {m, std::sqrt(ss / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()))};
+}
+
+int run_offset_cause(const Args& a, const study::Head& head, const FaceDetector& detector, const RegisterOptions& options) {
+  const std::vector<Pose> poses = poses_of(a);
+  std::printf("Skin offset %.2f mm, %d draws per pose, fits from the truth; offsets in mm as mean +- its standard error over the draws\n\n",
+              a.skin_offset_mm, a.draws);
+  std::printf(
+      "| pose | fits | inliers | near an edge | d at fine's pose | median sd of d | mean d / sd | RMS d / sd | d at the truth | of it: "
+      "geometry | of it: capture error | d without edge points | d, GM weights | geometry: weighted mean residual (um) | capture error: "
+      "weighted mean (um) | d, region shrunk %.0f mm: by the true point | of it: capture error | by the captured point "
+      "| capture error on the true skin's rows | d, every matched point | d, 2 sigma cut | d, incidence < 60 deg (sd) "
+      "| d, incidence < 45 deg (sd) | shape_scale's offset "
+      "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+      kInnerMm);
+  int pose_index = 0;
+  for (const Pose& posed : poses) {
+    const Pose p = a.bare ? with_occluders(posed, 0) : posed;
+    std::vector<double> d_fine, sd, z, d_truth, d_geom, d_noise, d_noedge, d_gm, mean_geom, mean_noise, inl, edge, d_in_true, d_in_seen,
+        d_in_true_noise, d_oracle, d_matched, d_cut2, d_inc60, sd_inc60, d_inc45, sd_inc45, shape_offset;
+    std::array<IncidenceBin, kIncidenceBins> bins{};
+    for (int k = 0; k < a.draws; ++k) {
+      const Draw d = draw_from_truth(a, head, p, pose_index, k, detector, options);
+      if (!d.ok || !d.scored.has_fine || !d.scored.r.fine.converged) continue;
+      const Registration& r = d.scored.r;
+      const SimulatedScene& sc = d.sim.scene;
+      const Rigid truth_inv = sc.pose.ct_to_camera.inverse();
+      const std::vector<double> sigma = point_sigmas(r.noise, head.model.target, r.face_points, r.fine);
+      const std::vector<double> white = point_white_sigmas(r.noise, head.model.target, r.face_points, r.fine);
+      const double per_patch = std::max(1.0, kept_points_per_patch(r.evidence, options.verdict, PatchUse::kPoseSpread));
+      Vec3 centre = Vec3::Zero();
+      std::vector<OffsetRow> rows;
+      for (size_t i = 0; i < r.face_points.size() && i < r.fine.match.size() && i < sigma.size(); ++i) {
+        const int m = r.fine.match[i];
+        if (m < 0 || !(sigma[i] > 0) || !std::isfinite(r.fine.residual_mm[i])) continue;
+        const Vec3& x = r.face_points[i];
+        const Eigen::Vector2d uv = sc.camera.project(x);
+        const int px = static_cast<int>(std::lround(uv.x())), py = static_cast<int>(std::lround(uv.y()));
+        if (!sc.depth.contains(px, py)) continue;
+        const Vec3 pm = head.model.target.points[m].cast<double>(), n = head.model.target.normals[m].cast<double>();
+        const Vec3 x_true = sc.camera.unproject(px, py, sc.depth(px, py));
+        OffsetRow row;
+        row.j << pm.cross(n), n, 1.0;  // centred below
+        row.sigma = sigma[i];
+        row.white = i < white.size() ? white[i] : 0.0;
+        row.r_fine = r.fine.residual_mm[i];
+        row.cut_sigmas = std::abs(row.r_fine) / sigma[i];
+        row.r_truth = n.dot(truth_inv * x - pm);
+        row.noise = n.dot(truth_inv.linear() * (x - x_true));
+        row.inner_true = head.model.region.contains(truth_inv * x_true, -kInnerMm);
+        row.inner_seen = head.model.region.contains(truth_inv * x, -kInnerMm);
+        const Vec3 n_true = (truth_inv.linear() * sc.normal(px, py).cast<double>()).normalized();
+        const Vec3 x_true_ct = truth_inv * x_true;
+        row.j_true << x_true_ct.cross(n_true), n_true, 1.0;
+        row.noise_true = n_true.dot(truth_inv.linear() * (x - x_true));
+        const Vec3 n_cam = sc.pose.ct_to_camera.linear() * n;
+        row.incidence_deg = std::acos(std::min(1.0, std::abs(n_cam.dot(x.normalized())))) * 180.0 / M_PI;
+        const double k = std::max(options.fine.kernel_sigmas * sigma[i], options.fine.final_max_distance_mm / 3.0);
+        const double s = k * k / (k * k + row.r_fine * row.r_fine);
+        row.w_gm = s * s / (sigma[i] * sigma[i]);
+        for (int dy = -kEdgePx; dy <= kEdgePx && !row.near_edge; ++dy)
+          for (int dx = -kEdgePx; dx <= kEdgePx; ++dx) {
+            const int u = px + dx, v = py + dy;
+            if (!sc.depth.contains(u, v) || sc.invalid(u, v) || !(sc.depth(u, v) < sc.background_z_mm)) {
+              row.near_edge = true;
+              break;
+            }
+          }
+        centre += pm;
+        rows.push_back(row);
+      }
+      if (rows.size() < 50) continue;
+      centre /= static_cast<double>(rows.size());
+      for (OffsetRow& row : rows) {
+        row.j.head<3>() -= centre.cross(row.j.segment<3>(3));  // (pm - c) x n: conditioning
+        row.j_true.head<3>() -= centre.cross(row.j_true.segment<3>(3));
+      }
+      const auto all = [](const OffsetRow& w) { return w.cut_sigmas <= 3.0; };  // the verdict's inliers
+      const auto fine_value = [](const OffsetRow& w) { return w.r_fine; };
+      d_matched.push_back(read_offset(rows, per_patch, fine_value, [](const OffsetRow&) { return true; }).first);
+      d_cut2.push_back(read_offset(rows, per_patch, fine_value, [](const OffsetRow& w) { return w.cut_sigmas <= 2.0; }).first);
+      const auto [d60, sd60] =
+          read_offset(rows, per_patch, fine_value, [](const OffsetRow& w) { return w.cut_sigmas <= 3.0 && w.incidence_deg < 60; });
+      d_inc60.push_back(d60);
+      sd_inc60.push_back(sd60);
+      const auto [d45, sd45] =
+          read_offset(rows, per_patch, fine_value, [](const OffsetRow& w) { return w.cut_sigmas <= 3.0 && w.incidence_deg < 45; });
+      d_inc45.push_back(d45);
+      sd_inc45.push_back(sd45);
+      shape_offset.push_back(r.evidence.depth_scale_skin_offset_mm);
+      const auto [df, sdf] = read_offset(
+          rows, per_patch, [](const OffsetRow& w) { return w.r_fine; }, all);
+      d_fine.push_back(df);
+      sd.push_back(sdf);
+      z.push_back(df / sdf);
+      d_truth.push_back(read_offset(
+                            rows, per_patch, [](const OffsetRow& w) { return w.r_truth; }, all)
+                            .first);
+      d_geom.push_back(read_offset(
+                           rows, per_patch, [](const OffsetRow& w) { return w.r_truth - w.noise; }, all)
+                           .first);
+      d_noise.push_back(read_offset(
+                            rows, per_patch, [](const OffsetRow& w) { return w.noise; }, all)
+                            .first);
+      d_noedge.push_back(read_offset(
+                             rows, per_patch, [](const OffsetRow& w) { return w.r_fine; }, [](const OffsetRow& w) { return !w.near_edge; })
+                             .first);
+      d_gm.push_back(read_offset(
+                         rows, per_patch, [](const OffsetRow& w) { return w.r_fine; }, all, true)
+                         .first);
+      {
+        std::vector<OffsetRow> oracle = rows;
+        for (OffsetRow& row : oracle) row.j = row.j_true;
+        d_oracle.push_back(read_offset(
+                               oracle, per_patch, [](const OffsetRow& w) { return w.noise_true; }, all)
+                               .first);
+      }
+      d_in_true.push_back(read_offset(
+                              rows, per_patch, [](const OffsetRow& w) { return w.r_fine; }, [](const OffsetRow& w) { return w.inner_true; })
+                              .first);
+      d_in_seen.push_back(read_offset(
+                              rows, per_patch, [](const OffsetRow& w) { return w.r_fine; }, [](const OffsetRow& w) { return w.inner_seen; })
+                              .first);
+      d_in_true_noise.push_back(
+          read_offset(
+              rows, per_patch, [](const OffsetRow& w) { return w.noise; }, [](const OffsetRow& w) { return w.inner_true; })
+              .first);
+      double sw = 0, sg = 0, se = 0;
+      size_t near = 0, inliers = 0;
+      for (const OffsetRow& row : rows) {
+        if (row.cut_sigmas > 3.0) continue;
+        const double w = 1.0 / (row.sigma * row.sigma);
+        sw += w;
+        sg += w * (row.r_truth - row.noise);
+        se += w * row.noise;
+        near += row.near_edge;
+        ++inliers;
+      }
+      // Each row's share of the reading: d = sum_i c_i r_i, c_i = e_7^T H^-1 j_i / sigma_i^2 (sum c_i = 1).
+      {
+        Eigen::Matrix<double, 7, 7> h = Eigen::Matrix<double, 7, 7>::Zero();
+        for (const OffsetRow& row : rows)
+          if (row.cut_sigmas <= 3.0) h += row.j * row.j.transpose() / (row.sigma * row.sigma);
+        const Eigen::Matrix<double, 7, 1> e7 = Eigen::LDLT<Eigen::Matrix<double, 7, 7>>(h).solve(Eigen::Matrix<double, 7, 1>::Unit(6));
+        for (const OffsetRow& row : rows) {
+          if (row.cut_sigmas > 3.0) continue;
+          int b = 0;
+          while (b + 1 < kIncidenceBins && row.incidence_deg >= kIncidenceEdges[b + 1]) ++b;
+          const double c = e7.dot(row.j) / (row.sigma * row.sigma);
+          IncidenceBin& bin = bins[b];
+          bin.share += c;
+          bin.noise += c * row.noise;
+          bin.geometry += c * (row.r_truth - row.noise);
+          bin.noise_mean += row.noise;
+          bin.sigma += row.sigma;
+          ++bin.n;
+        }
+      }
+      mean_geom.push_back(1000.0 * sg / sw);
+      mean_noise.push_back(1000.0 * se / sw);
+      inl.push_back(static_cast<double>(inliers));
+      edge.push_back(static_cast<double>(near) / static_cast<double>(std::max<size_t>(1, inliers)));
+    }
+    ++pose_index;
+    if (d_fine.size() < 2) continue;
+    double z2 = 0;
+    for (double v : z) z2 += v * v / static_cast<double>(z.size());
+    auto pm = [](const std::vector<double>& v) {
+      const auto [m, s] = mean_se(v);
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%+.3f +- %.3f", m, s);
+      return std::string(buf);
+    };
+    auto pm1 = [](const std::vector<double>& v) {
+      const auto [m, s] = mean_se(v);
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%+.1f +- %.1f", m, s);
+      return std::string(buf);
+    };
+    std::printf(
+        "| %s | %zu | %.0f | %.1f %% | %s | %.3f | %+.2f | %.2f | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s "
+        "(%.3f) | %s (%.3f) | %s |\n",
+        label(p).c_str(), d_fine.size(), median(inl), 100.0 * median(edge), pm(d_fine).c_str(), median(sd), mean_se(z).first, std::sqrt(z2),
+        pm(d_truth).c_str(), pm(d_geom).c_str(), pm(d_noise).c_str(), pm(d_noedge).c_str(), pm(d_gm).c_str(), pm1(mean_geom).c_str(),
+        pm1(mean_noise).c_str(), pm(d_in_true).c_str(), pm(d_in_true_noise).c_str(), pm(d_in_seen).c_str(), pm(d_oracle).c_str(),
+        pm(d_matched).c_str(), pm(d_cut2).c_str(), pm(d_inc60).c_str(), median(sd_inc60), pm(d_inc45).c_str(), median(sd_inc45),
+        pm(shape_offset).c_str());
+    const double draws = static_cast<double>(d_fine.size());
+    for (int b = 0; b < kIncidenceBins; ++b) {
+      const IncidenceBin& bin = bins[b];
+      if (bin.n == 0) continue;
+      std::printf(
+          "|   | incidence %.0f-%.0f deg: points/draw %.0f, share of d %+.3f, d from capture error %+.3f, from geometry %+.3f; "
+          "capture error mean %+.1f um, sigma %.2f mm |\n",
+          kIncidenceEdges[b], kIncidenceEdges[b + 1], static_cast<double>(bin.n) / draws, bin.share / draws, bin.noise / draws,
+          bin.geometry / draws, 1000.0 * bin.noise_mean / static_cast<double>(bin.n), bin.sigma / static_cast<double>(bin.n));
+    }
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int run(int argc, char** argv) {
@@ -680,6 +950,7 @@ int run(int argc, char** argv) {
   if (args.model_sigma_mm >= 0) head.model.model_sigma_mm = args.model_sigma_mm;
   if (args.sigmas) return run_sigmas(args, head, detector, options);
   if (args.offset_model) return run_offset_model(args, head, detector, options);
+  if (args.offset_cause) return run_offset_cause(args, head, detector, options);
   return args.has_class ? run_class(args, head, detector, options) : run_draws(args, head, detector, options);
 }
 
