@@ -59,7 +59,11 @@ nlohmann::json registration_json(const Registration& r, const CtModel& model, co
                   {"noise_ratio", e.noise_ratio},
                   {"tre_spread_mm", e.tre_spread_mm},
                   {"predicted_spread_mm", e.predicted_spread_mm},
-                  {"precision_spread_mm", e.precision_spread_mm},  // predicted x misfit_factor: what `precision` tests
+                  {"precision_spread_mm", e.precision_spread_mm},  // predicted x misfit_factor (+) offset_spread: what `precision` tests
+                  // A uniform skin offset's share: the worst probe's shift per mm of offset, and that
+                  // times the offset's assumed standard deviation (VerdictThresholds::skin_offset_sd_mm).
+                  {"offset_shift_per_mm", e.offset_shift_per_mm},
+                  {"offset_spread_mm", e.offset_spread_mm},
                   {"misfit_factor", e.misfit_factor},
                   {"spread_ratio", e.spread_ratio},  // tre_spread / predicted_spread: what `tre_spread` tests beside the mm
                   {"cell_chi2", e.cell_chi2},

@@ -135,6 +135,26 @@ std::vector<Rigid> rerun_leave_outs(const FineTarget& target, const std::vector<
   return out;
 }
 
+// The verdict's rows of a fit: each inlier (|r| <= 3 sigma_i) with its derivative against the small
+// motion (w, t) of the posed CT skin, ((x x n), n) in camera mm; `row(i, j)` for each. Returns how many.
+template <class Row>
+size_t for_each_fitted_row(const FineTarget& target, const std::vector<Vec3>& cam_pts, const FineResult& fine,
+                           const std::vector<double>& sigma_mm, Row row) {
+  const Mat3 rot = fine.ct_to_camera.linear();
+  size_t used = 0;
+  for (size_t i = 0; i < cam_pts.size() && i < fine.match.size() && i < sigma_mm.size(); ++i) {
+    const int m = fine.match[i];
+    if (m < 0 || !(std::abs(fine.residual_mm[i]) <= 3.0 * sigma_mm[i])) continue;
+    const Vec3 x = fine.ct_to_camera * target.points[m].cast<double>();
+    const Vec3 n = rot * target.normals[m].cast<double>();
+    Vec6 j;
+    j << x.cross(n), n;
+    row(i, j);
+    ++used;
+  }
+  return used;
+}
+
 }  // namespace
 
 Stability jackknife_stability(const FineTarget& target, const FaceFrame& frame, const std::vector<Vec3>& cam_pts, const FineResult& fine,
@@ -171,23 +191,40 @@ Matrix6 predicted_pose_covariance(const FineTarget& target, const std::vector<Ve
   // (noise_sandwich.hpp, shared with shape_scale). All correlated (no white sigmas) is
   // points_per_patch x H^-1, as before.
   NoiseSandwich<6> fit(points_per_patch);
-  const Mat3 rot = fine.ct_to_camera.linear();
-  size_t used = 0;
-  for (size_t i = 0; i < cam_pts.size() && i < fine.match.size() && i < sigma_mm.size(); ++i) {
-    const int m = fine.match[i];
-    if (m < 0 || !(std::abs(fine.residual_mm[i]) <= 3.0 * sigma_mm[i])) continue;
-    const Vec3 x = fine.ct_to_camera * target.points[m].cast<double>();
-    const Vec3 n = rot * target.normals[m].cast<double>();
-    Vec6 j;
-    j << x.cross(n), n;
+  const size_t used = for_each_fitted_row(target, cam_pts, fine, sigma_mm, [&](size_t i, const Vec6& j) {
     fit.add(j, sigma_mm[i], i < white_sigma_mm.size() ? white_sigma_mm[i] : 0.0);
-    ++used;
-  }
+  });
   const Mat6 unknown = Mat6::Constant(std::numeric_limits<double>::infinity());
   if (used < 6) return unknown;
   const Eigen::LDLT<Mat6> ldlt(fit.info);
   if (ldlt.info() != Eigen::Success) return unknown;
   return sandwich_covariance(ldlt, fit.meat);
+}
+
+Vector6 skin_offset_pose_shift(const FineTarget& target, const std::vector<Vec3>& cam_pts, const FineResult& fine,
+                               const std::vector<double>& sigma_mm) {
+  // The residual n . (x - p) of a camera skin moved out by d along the normals is -d at every point;
+  // the 6-DoF fit answers with H^-1 J^T W d (predicted_pose_covariance's J and W).
+  Mat6 h = Mat6::Zero();
+  Vec6 g = Vec6::Zero();
+  const size_t used = for_each_fitted_row(target, cam_pts, fine, sigma_mm, [&](size_t i, const Vec6& j) {
+    const double w = 1.0 / (sigma_mm[i] * sigma_mm[i]);
+    h.noalias() += w * j * j.transpose();
+    g.noalias() += w * j;
+  });
+  if (used < 6) return Vec6::Zero();
+  const Eigen::LDLT<Mat6> ldlt(h);
+  const Vec6 xi = ldlt.solve(g);
+  return ldlt.info() == Eigen::Success && xi.allFinite() ? xi : Vec6::Zero();
+}
+
+double skin_offset_shift_mm(const Vector6& per_mm, const Rigid& ct_to_camera, const std::vector<Vec3>& points_ct) {
+  double worst = 0;
+  for (const Vec3& point : points_ct) {
+    const Vec3 p = ct_to_camera * point;
+    worst = std::max(worst, (per_mm.head<3>().cross(p) + per_mm.tail<3>()).norm());
+  }
+  return worst;
 }
 
 double spread_at_mm(const Matrix6& cov, const Rigid& ct_to_camera, const std::vector<Vec3>& points_ct) {

@@ -252,7 +252,8 @@ Verdict decide(Evidence& e, const VerdictThresholds& t) {
   }
   if (e.cells) e.cell_chi2 /= e.cells;
   e.misfit_factor = std::sqrt(std::max(1.0, e.cell_chi2 / t.cell_chi2_null));
-  e.precision_spread_mm = e.predicted_spread_mm * e.misfit_factor;
+  e.offset_spread_mm = t.skin_offset_sd_mm * e.offset_shift_per_mm;
+  e.precision_spread_mm = std::hypot(e.predicted_spread_mm * e.misfit_factor, e.offset_spread_mm);
   e.spread_ratio = e.predicted_spread_mm > 0 ? e.tre_spread_mm / e.predicted_spread_mm : 0.0;
   // Shape: only a deviation the noise cannot explain counts, and only when it is large enough to
   // misplace the targets (a uniform 0.5 mm skin offset reads as ~0.5 % on a head of 80 mm radius).
@@ -321,7 +322,8 @@ Verdict decide(Evidence& e, const VerdictThresholds& t) {
     return fail("precision",
                 "the capture's noise and misfit leave the pose too loose: its standard error at points inside the head is " +
                     fmt(e.precision_spread_mm) + " mm (" + fmt(e.predicted_spread_mm) + " mm from the noise x " + fmt(e.misfit_factor) +
-                    " for the misfit; limit " + fmt(t.max_predicted_spread_mm) +
+                    " for the misfit, with " + fmt(e.offset_spread_mm) + " mm for a skin offset of " + fmt(t.skin_offset_sd_mm) +
+                    " mm; limit " + fmt(t.max_predicted_spread_mm) +
                     " mm: a far-turned face, a noisy sensor or a face unlike the CT; the camera closer (the noise grows with the "
                     "distance squared), the face more head-on or a burst of still frames tightens it)");
   if (e.overlap < t.min_overlap)

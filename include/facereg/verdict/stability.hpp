@@ -27,6 +27,7 @@ struct Stability {
   double tre_spread_mm = 0;        ///< max over the probes of the jackknife standard error of the position
   int fine_iterations = 0;         ///< over all the re-runs (JackknifeOptions::rerun)
   double predicted_spread_mm = 0;  ///< predicted_spread_mm(), when the caller computed it
+  double offset_shift_mm = 0;      ///< skin_offset_shift_mm() per mm of offset, when the caller computed it
 };
 
 struct JackknifeOptions {
@@ -51,6 +52,7 @@ Stability jackknife_stability(const FineTarget& target, const FaceFrame& frame, 
 
 /// 6 x 6, the covariance of a small rigid motion (w, t): rotation w (rad) then translation t (mm).
 using Matrix6 = Eigen::Matrix<double, 6, 6>;
+using Vector6 = Eigen::Matrix<double, 6, 1>;
 
 /// The Gauss-Newton covariance of the fine pose that the sensor noise alone gives it: of the small
 /// motion (w, t) of the posed CT, x -> x + w x x + t in camera mm, from the point-to-plane fit
@@ -66,6 +68,19 @@ Matrix6 predicted_pose_covariance(const FineTarget& target, const std::vector<Ve
 /// Max over `points_ct` (CT mm, carried to the camera by `ct_to_camera`) of sqrt(trace) of the 3 x 3
 /// covariance of the position that `cov` (predicted_pose_covariance) gives them.
 double spread_at_mm(const Matrix6& cov, const Rigid& ct_to_camera, const std::vector<Vec3>& points_ct);
+
+/// How far a uniform offset of the camera's skin along the CT normals (the iso-level's choice, partial
+/// volume, a sensor reading into the skin) moves the fine pose: the motion (w, t) per mm of offset,
+/// x -> x + w x x + t in camera mm, of the same point-to-plane fit predicted_pose_covariance weighs
+/// (inliers |r| <= 3 sigma_i, 1 / sigma_i^2), -H^-1 J^T W 1. The residual keeps nothing of such an
+/// offset: the face moved along its normals is, to the fit, a near-translation (docs/verdict.md, "A
+/// uniform skin offset in `precision`"). Zero when the fit has fewer than 6 inliers.
+Vector6 skin_offset_pose_shift(const FineTarget& target, const std::vector<Vec3>& camera_points, const FineResult& fine,
+                               const std::vector<double>& sigma_mm);
+
+/// Max over `points_ct` (carried to the camera by `ct_to_camera`) of how far the pose motion
+/// `per_mm` (skin_offset_pose_shift) moves them: the target shift per mm of skin offset.
+double skin_offset_shift_mm(const Vector6& per_mm, const Rigid& ct_to_camera, const std::vector<Vec3>& points_ct);
 
 /// The standard error of the positions inside the head that the sensor noise alone gives the fine
 /// pose, with no re-run: the Gauss-Newton covariance of the point-to-plane fit (each inlier,

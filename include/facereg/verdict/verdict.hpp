@@ -141,9 +141,15 @@ struct Evidence {
   double tre_spread_mm = 0;        ///< block-jackknife standard error of positions inside the head (stability.hpp)
   double predicted_spread_mm = 0;  ///< the same standard error as the sensor noise alone gives it (predicted_spread_mm, stability.hpp)
   /// Filled by decide(): sqrt(max(1, cell_chi2 / VerdictThresholds::cell_chi2_null)), the share of the
-  /// residual structure the noise does not explain, and predicted_spread_mm times it (what `precision` tests).
+  /// residual structure the noise does not explain, and predicted_spread_mm times it with the skin
+  /// offset's share in quadrature (what `precision` tests).
   double misfit_factor = 1;
   double precision_spread_mm = 0;
+  /// The worst probe's shift per mm of a uniform skin offset (skin_offset_shift_mm; 0 when not
+  /// computed), and filled by decide(): that times VerdictThresholds::skin_offset_sd_mm, the
+  /// offset's share of precision_spread_mm (in quadrature with predicted x misfit).
+  double offset_shift_per_mm = 0;
+  double offset_spread_mm = 0;
   /// Filled by decide(): tre_spread_mm / predicted_spread_mm, the spread the capture's own residuals
   /// give the pose against the one its noise model predicts (0 when either was not measured).
   double spread_ratio = 0;
@@ -261,6 +267,18 @@ struct VerdictThresholds {
   /// 3 x the spread in <= 0.1 % of draws at every pose measured (99.9th percentile 2.82-3.00 x;
   /// facereg_calibration_study; docs/verdict.md, "What `precision` bounds").
   double max_predicted_spread_mm = 2.0 / 3.0;
+  /// ... and the noise is not the only thing the fit cannot see: a CT skin uniformly off the
+  /// patient's (the iso-level's choice and partial volume, a few tenths of a mm; a sensor reading
+  /// into the skin) moves the targets ~1.3 mm per mm of offset while the residual keeps nothing of
+  /// it (docs/verdict.md, "A CT that is not the patient's skin"). `precision` counts such an offset
+  /// as an unknown of this standard deviation: the pose's motion per mm of offset
+  /// (skin_offset_pose_shift) times it at the worst probe, in quadrature with the noise's spread.
+  /// 0.25 mm: the envelope's --skin-error draws (uniform in +-0.5 mm) have a standard deviation of
+  /// 0.29 mm; half a 0.5 mm voxel of partial volume. Not fitted as a parameter: on clean captures
+  /// such a fit reads a spurious offset (-0.2 to -0.6 mm at 2x noise, turned), a second-order bias
+  /// of nearest-sample matching under the noise (docs/verdict.md, "A uniform skin offset in
+  /// `precision`"). 0: not counted (the sessions before 11).
+  double skin_offset_sd_mm = 0.25;
   /// ... but a face that does not match the CT rigidly misplaces the pose beyond what its noise
   /// predicts, and the misfit tests above see less of it the noisier the capture (at 2x noise a face
   /// deformed by 0.75 mm RMS passed cell_chi2 at 1.24 with max TRE 2.49 mm). So, as a least-squares
