@@ -9,6 +9,7 @@
 #include "facereg/capture/depth_noise.hpp"
 #include "facereg/evaluate/evaluate.hpp"
 #include "facereg/face/ct_face.hpp"
+#include "facereg/pipeline/load_capture.hpp"
 #include "facereg/pipeline/register.hpp"
 #include "facereg/simulate/simulate.hpp"
 #include "facereg/verdict/verdict.hpp"
@@ -170,7 +171,10 @@ TEST(DepthNoise, NoiseModelTakesTheMeasuredScaleBeyondItsBiasAndCapped) {
 
 // Issue 8: captures at twice the datasheet noise were refused by noise_ratio where the pose was
 // right. Measured, the noise model follows the capture: they register (intubated too), and the
-// datasheet-only pipeline still refuses them by noise_ratio.
+// datasheet-only pipeline still refuses them by noise_ratio. Registered as `register` does by
+// default, from a burst of ten still frames: since `precision` counts a 0.25 mm skin offset
+// (session 11) one frame of the yaw 20 deg face at 550 mm reads 0.71 mm against the 0.67 limit
+// (max TRE 0.27 mm).
 TEST(DepthNoise, TwiceTheDatasheetNoiseRegistersWhereThePoseIsRight) {
   const auto& ct = test::prepared_ct();
   const FaceDetector detector;
@@ -189,8 +193,9 @@ TEST(DepthNoise, TwiceTheDatasheetNoiseRegistersWhereThePoseIsRight) {
     o.tube = c.tube;
     o.noise = 2;
     o.seed = ++seed;
+    o.frames = kDefaultStillFrames;
     const Simulation sim = simulate(ct.skin, o);
-    const Registration r = register_capture(model, sim.frames[0], detector);
+    const Registration r = register_frames(model, sim.frames, detector);
     const TreStats tre = compute_tre(ct.tre_targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
     std::printf("yaw %+.0f pitch %+.0f %.0f mm%s, 2x noise: ok=%d (%s) scale %.2f (measured %.2f) noise ratio %.2f, TRE max %.2f mm\n",
                 c.yaw, c.pitch, c.distance, c.tube ? " tube" : "", r.ok, r.reason.c_str(), r.noise.scale, r.noise.measured_scale,
@@ -201,7 +206,7 @@ TEST(DepthNoise, TwiceTheDatasheetNoiseRegistersWhereThePoseIsRight) {
     RegisterOptions datasheet;
     datasheet.measure_noise = false;
     datasheet.surface_search = false;
-    const Registration d = register_capture(model, sim.frames[0], detector, datasheet);
+    const Registration d = register_capture(model, sim.frames[0], detector, datasheet);  // one frame of it
     datasheet_refused += !d.ok && d.rule == "noise_ratio";
   }
   EXPECT_EQ(datasheet_refused, 3) << "the datasheet's sigma refuses these captures";

@@ -7,6 +7,7 @@
 
 #include "facereg/evaluate/evaluate.hpp"
 #include "facereg/face/ct_face.hpp"
+#include "facereg/pipeline/load_capture.hpp"
 #include "facereg/pipeline/register.hpp"
 #include "facereg/simulate/simulate.hpp"
 #include "model_fixture.hpp"
@@ -176,13 +177,18 @@ TEST(Register, SkinChangeIsAcceptedOnlyWhileTheTreStaysSmall) {
 // landmark-free surface search proposes the pose; fine and the verdict judge it as usual. A
 // different head at such a turn must still be refused, and so must a far-turned head with a tube
 // whose search lands nowhere (the tube in front of a profile misplaces the search's start).
+// Registered as `register` registers by default, from a burst of ten still frames: since
+// `precision` counts a 0.25 mm skin offset (session 11) one frame of the yaw -50 deg face at 600 mm
+// reads 0.68 mm against the 0.67 limit (max TRE 0.23 mm); the search is judged on the same frames.
 TEST(Register, FarTurnedHeadsRegisterBySurfaceSearch) {
   const auto& s = shared();
   const auto& ct = test::prepared_ct();
   const std::vector<Pose> poses = {{45, 0, 550, 0.001, false}, {-50, 10, 600, 0.001, false}, {60, -10, 500, 0.0001, false}};
   for (const Pose& p : poses) {
-    const Simulation sim = simulate(ct.skin, options_for(p, 5));
-    const Registration r = register_capture(s.model, sim.frames[0], s.detector);
+    SimulateOptions so = options_for(p, 5);
+    so.frames = kDefaultStillFrames;
+    const Simulation sim = simulate(ct.skin, so);
+    const Registration r = register_frames(s.model, sim.frames, s.detector);
     const TreStats tre = compute_tre(ct.tre_targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
     std::printf("%s: path %s, search score %.2f (runner-up %.2f), TRE max %.2f mm\n", describe(p).c_str(), r.camera_landmarks.path.c_str(),
                 r.search.score, r.search.runner_up_score, tre.max_mm);
@@ -192,6 +198,7 @@ TEST(Register, FarTurnedHeadsRegisterBySurfaceSearch) {
     EXPECT_LT(tre.max_mm, 1.0) << describe(p);
     if (&p == &poses.front()) {
       // The search's answer does not depend on how many threads screen the starts.
+      const Registration single = register_capture(s.model, sim.frames[0], s.detector);
       const std::vector<Vec3> pts = depth_points(sim.frames[0]);
       SurfaceSearchOptions one, two;
       one.threads = 1;
@@ -213,9 +220,9 @@ TEST(Register, FarTurnedHeadsRegisterBySurfaceSearch) {
       RegisterOptions colour_only;
       colour_only.landmarks.depth_fallback = false;
       const Registration after = register_capture(s.model, sim.frames[0], s.detector, colour_only);
-      EXPECT_TRUE(after.search.ct_to_camera.isApprox(r.search.ct_to_camera, 1e-12));
-      EXPECT_EQ(after.search.score, r.search.score);
-      EXPECT_TRUE(after.fine.ct_to_camera.isApprox(r.fine.ct_to_camera, 1e-12));
+      EXPECT_TRUE(after.search.ct_to_camera.isApprox(single.search.ct_to_camera, 1e-12));
+      EXPECT_EQ(after.search.score, single.search.score);
+      EXPECT_TRUE(after.fine.ct_to_camera.isApprox(single.fine.ct_to_camera, 1e-12));
       // Every rival far from the best called "close": the forehead and nose decide. On main's
       // target they picked the true pose by a clear margin; with the cheeks in the face region
       // (branch precise: the target reaches 1.2 d + 20 mm below the brows) a rival 20+ deg away

@@ -11,6 +11,7 @@
 #include <cstdio>
 
 #include "facereg/evaluate/evaluate.hpp"
+#include "facereg/pipeline/load_capture.hpp"
 #include "facereg/pipeline/register.hpp"
 #include "facereg/simulate/simulate.hpp"
 #include "facereg/track/track.hpp"
@@ -34,10 +35,13 @@ SimulateOptions occluded_options(uint64_t seed) { return test::dressed(occluded_
 
 Registration occluded(const Mesh& skin, uint64_t seed, TreStats* tre) {
   const auto& s = test::sample_model();
-  const SimulateOptions so = occluded_options(seed);
+  // A burst of ten still frames, as `register` registers by default: since `precision` counts a
+  // 0.25 mm skin offset (session 11) one frame of the genuine head reads 0.77 mm (limit 0.67).
+  SimulateOptions so = occluded_options(seed);
+  so.frames = kDefaultStillFrames;
   const test::Dress d = occluded_dress();
   const Simulation sim = simulate(skin, so);
-  const Registration r = register_capture(s.model, sim.frames[0], s.detector);
+  const Registration r = register_frames(s.model, sim.frames, s.detector);
   *tre = compute_tre(test::prepared_ct().tre_targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
   const Evidence& e = r.evidence;
   std::printf("%s seed %llu: path %s, %s, max TRE %.2f mm, shape %.3f / %.3f / %.3f (SE %.3f / %.3f / %.3f)\n", test::describe(d).c_str(),
@@ -55,7 +59,10 @@ TEST(ShapeScale, StretchedOccludedHeadRefusedGenuineAccepted) {
   const Mesh stretched = warp_head(ct.skin, ct.head_centre, Vec3(1, 1, 1.05));
   const Registration bad = occluded(stretched, 7, &tre);
   EXPECT_FALSE(bad.ok);
-  EXPECT_EQ(bad.rule, "shape_scale") << bad.reason;
+  // Ten frames' cells see it first (cell_chi2, before shape_scale in decide()'s order); the shape
+  // rule refuses it on its own too.
+  EXPECT_TRUE(bad.rule == "shape_scale" || bad.rule == "cell_chi2") << bad.reason;
+  EXPECT_GT(bad.evidence.shape_scale_deviation, t.max_shape_scale_deviation);
   // The stretch is found along v (up the face, ~ superior): 1.036 of the true 1.05 (v is not
   // exactly S-I, and the rigid fit absorbs a little of it).
   EXPECT_GT(bad.evidence.shape_scale.y(), 1.025);
