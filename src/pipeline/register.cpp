@@ -214,9 +214,8 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
         model.target, face, reg.fine, sigma, kept_points_per_patch(reg.evidence, o.verdict, PatchUse::kPoseSpread), model.probes, white);
     reg.evidence.tre_spread_mm = reg.stability.tre_spread_mm;
     reg.evidence.predicted_spread_mm = reg.stability.predicted_spread_mm;
-    reg.stability.offset_shift_mm =
+    reg.evidence.offset_shift_per_mm =
         skin_offset_shift_mm(skin_offset_pose_shift(model.target, face, reg.fine, sigma), reg.fine.ct_to_camera, model.probes);
-    reg.evidence.offset_shift_per_mm = reg.stability.offset_shift_mm;
     gather_shape_scale(model.target, model.region.frame, face, reg.fine, sigma, white, o.verdict, reg.evidence);
   }
   const Verdict v = decide(reg.evidence, o.verdict);

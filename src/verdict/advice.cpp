@@ -2,24 +2,18 @@
 // fused that the capture's own evidence predicts would pass (advice.hpp).
 #include "facereg/verdict/advice.hpp"
 
+#include "../core/fixed_text.hpp"
 #include "facereg/verdict/stability.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 
 namespace facereg {
 
 namespace {
 
-std::string fmt(double v, int digits) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(digits);
-  s << v;
-  return s.str();
-}
+std::string fmt(double v, int digits) { return fixed_text(v, digits); }
 
 // The share of one frame's noise variance a still scene repeats, from the fusion factor f
 // measured on n frames: f^2 = s + (1 - s) / n. -1 when not measured.

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <sstream>
 
+#include "../core/fixed_text.hpp"
 #include "facereg/core/select.hpp"
 
 namespace facereg {
@@ -101,13 +101,7 @@ std::vector<double> point_white_sigmas(const NoiseModel& noise, const FineTarget
 
 namespace {
 
-std::string fmt(double v, int precision = 2) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(precision);
-  s << v;
-  return s.str();
-}
+std::string fmt(double v, int precision = 2) { return fixed_text(v, precision); }
 
 // The CT target's nearest depth over the image at a pose, in cells of kCellPx: which target
 // points the camera could see there. The overlap's "facing" test alone counts a second layer of

@@ -27,7 +27,6 @@ struct Stability {
   double tre_spread_mm = 0;        ///< max over the probes of the jackknife standard error of the position
   int fine_iterations = 0;         ///< over all the re-runs (JackknifeOptions::rerun)
   double predicted_spread_mm = 0;  ///< predicted_spread_mm(), when the caller computed it
-  double offset_shift_mm = 0;      ///< skin_offset_shift_mm() per mm of offset, when the caller computed it
 };
 
 struct JackknifeOptions {
