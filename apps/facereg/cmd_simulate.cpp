@@ -22,7 +22,8 @@ struct SimulateArgs {
   std::string out;
   bool flat_target = false;
   std::string tube_side = "chest", tube_from = "lips", drape = "none";
-  std::vector<double> tape_colour, pad_colour, drape_colour;  // R,G,B when given
+  std::vector<double> tape_colour, pad_colour, drape_colour, hair_colour, cap_colour, skin_colour;  // R,G,B when given
+  std::string light = "camera";
   SimulateOptions options;
   std::string bag;  // simulate --bag: a RealSense recording instead of the folder (bag_sim.hpp)
   BagSimOptions bag_options;
@@ -141,6 +142,13 @@ nlohmann::json occluders_json(const OccluderLayout& L) {
   const HeadrestLayout& h = L.headrest;
   j["headrest"] = {{"present", h.present},   {"gap_mm", h.gap_mm},       {"width_mm", h.width_mm},
                    {"depth_mm", h.depth_mm}, {"height_mm", h.height_mm}, {"centres_ct", {vec_json(h.centres[0]), vec_json(h.centres[1])}}};
+  const HairLayout& hair = L.hair;
+  j["hair"] = {{"eyebrows", hair.eyebrows},       {"moustache", hair.moustache},       {"beard", hair.beard},
+               {"eyebrow_mm", hair.eyebrow_mm},   {"moustache_mm", hair.moustache_mm}, {"beard_mm", hair.beard_mm},
+               {"colour", vec_json(hair.colour)}, {"noise_gain", hair.noise_gain},     {"dropout", hair.dropout}};
+  const CapLayout& cap = L.cap;
+  j["cap"] = {{"present", cap.present}, {"thickness_mm", cap.thickness_mm}, {"edge_mm", cap.edge_mm},
+              {"fold_mm", cap.fold_mm}, {"fold_phases", cap.fold_phases},   {"colour", vec_json(cap.colour)}};
   const NoiseTexture& n = L.noise_texture;
   j["noise_texture"] = {{"amplitude", n.amplitude}, {"wavelength_px", n.wavelength_px}, {"angle_deg", n.angle_deg}, {"phase", n.phase}};
   return j;
@@ -161,6 +169,10 @@ int run_simulate(SimulateArgs& a) {
   colour(a.tape_colour, a.options.tape_colour);
   colour(a.pad_colour, a.options.pad_colour);
   colour(a.drape_colour, a.options.drape_colour);
+  colour(a.hair_colour, a.options.hair_colour);
+  colour(a.cap_colour, a.options.cap_colour);
+  colour(a.skin_colour, a.options.skin_colour);
+  a.options.light = parse_light(a.light, "--light");
   const auto t0 = std::chrono::steady_clock::now();
   validate(a.options);
   const MotionSpec motion = parse_motion_spec(a.motion);
@@ -238,7 +250,13 @@ int run_simulate(SimulateArgs& a) {
                      {"grazing_noise_cap", o.grazing_noise_cap},
                      {"halo_px", o.halo_px},
                      {"background_gap_mm", o.background_gap_mm},
-                     {"color_noise_dn", o.color_noise_dn}};
+                     {"color_noise_dn", o.color_noise_dn},
+                     {"skin_colour", vec_json(o.skin_colour)},
+                     {"light", to_string(o.light)},
+                     {"light_position_mm", vec_json(lighting(o).position_mm)},
+                     {"ambient", lighting(o).ambient},
+                     {"haze", o.haze},
+                     {"ointment", o.ointment}};
   j["occluders"] = occluders_json(sim.scene.occluders);
   j["head_centre_ct"] = vec_json(sim.scene.pose.head_centre_ct);
   j["nearest_point_ct"] = vec_json(sim.scene.pose.nearest_ct);
@@ -320,6 +338,22 @@ void add_simulate(CLI::App& app, Runner& run) {
   cmd->add_option("--pad-colour", args->pad_colour, "Eye pad colour R,G,B (0-255; default white gauze)")->expected(3)->delimiter(',');
   cmd->add_option("--drape-colour", args->drape_colour, "Drape colour R,G,B (0-255; default surgical blue)")->expected(3)->delimiter(',');
   cmd->add_flag("--headrest", o.headrest, "Add headrest / pin-clamp bars at the sides of the head");
+  cmd->add_flag("--eyebrows", o.eyebrows, "Add eyebrows standing 1..3 mm (drawn) proud of the skin");
+  cmd->add_flag("--moustache", o.moustache, "Add a moustache 3..8 mm (drawn) proud of the upper lip");
+  cmd->add_flag("--beard", o.beard, "Add a beard 5..20 mm (drawn) proud of the chin and lower cheeks");
+  cmd->add_option("--beard-mm", o.beard_mm, "The beard's thickness, mm (0 = drawn in 5..20)")->capture_default_str();
+  cmd->add_option("--hair-colour", args->hair_colour, "Hair colour R,G,B (0-255; default drawn dark brown, black or grey)")
+      ->expected(3)
+      ->delimiter(',');
+  cmd->add_flag("--cap", o.cap, "Add a surgical cap over the forehead above the brows");
+  cmd->add_option("--cap-colour", args->cap_colour, "Cap colour R,G,B (0-255; default drawn blue or green)")->expected(3)->delimiter(',');
+  cmd->add_flag("--ointment", o.ointment, "Shiny ointment on the closed eyes and the lips (depth holes and outliers, highlights)");
+  cmd->add_option("--skin-colour", args->skin_colour, "Skin albedo R,G,B (0-255; default 224,172,140)")->expected(3)->delimiter(',');
+  cmd->add_option("--light", args->light,
+                  "The lamp: camera (60 mm above the lens), overhead, side (OR lamps, shadows) or flat (no shading)")
+      ->capture_default_str();
+  cmd->add_option("--haze", o.haze, "Colour mixed this far toward a grey veil (a sterile cover over the lens), 0..0.6")
+      ->capture_default_str();
   cmd->add_option("--noise-texture", o.noise_texture, "The noise sigma varies smoothly across the image within 1 +- this (0..0.9)")
       ->capture_default_str();
   cmd->add_option("--depth-bias", o.depth_bias_pct,

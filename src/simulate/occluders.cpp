@@ -247,22 +247,6 @@ std::vector<TubeSample> pilot_line_path(const PilotLineLayout& p, const TubeLayo
   return path;
 }
 
-// The skin vertices with thickness > 0, moved that far along their normals; the triangles whose
-// three vertices all moved.
-Mesh offset_patch(const Mesh& skin, const std::vector<float>& thickness) {
-  Mesh m;
-  std::vector<int> index(skin.vertices.size(), -1);
-  for (size_t i = 0; i < skin.vertices.size(); ++i) {
-    if (!(thickness[i] > 0)) continue;
-    index[i] = static_cast<int>(m.vertices.size());
-    m.vertices.push_back(skin.vertices[i] + thickness[i] * skin.normals[i]);
-    m.normals.push_back(skin.normals[i]);
-  }
-  for (const auto& t : skin.triangles)
-    if (index[t[0]] >= 0 && index[t[1]] >= 0 && index[t[2]] >= 0) m.triangles.push_back({index[t[0]], index[t[1]], index[t[2]]});
-  return m;
-}
-
 Mesh tape_mesh(const TapeLayout& tape, const FaceAnchors& f, const Mesh& skin) {
   std::vector<float> t(skin.vertices.size(), 0.f);
   for (size_t i = 0; i < skin.vertices.size(); ++i) {
@@ -407,6 +391,20 @@ Mesh box_mesh(const Vec3& centre, const Vec3& size) {
 
 }  // namespace
 
+Mesh offset_patch(const Mesh& skin, const std::vector<float>& thickness) {
+  Mesh m;
+  std::vector<int> index(skin.vertices.size(), -1);
+  for (size_t i = 0; i < skin.vertices.size(); ++i) {
+    if (!(thickness[i] > 0)) continue;
+    index[i] = static_cast<int>(m.vertices.size());
+    m.vertices.push_back(skin.vertices[i] + thickness[i] * skin.normals[i]);
+    m.normals.push_back(skin.normals[i]);
+  }
+  for (const auto& t : skin.triangles)
+    if (index[t[0]] >= 0 && index[t[1]] >= 0 && index[t[2]] >= 0) m.triangles.push_back({index[t[0]], index[t[1]], index[t[2]]});
+  return m;
+}
+
 const char* to_string(TubeSide side) {
   return side == TubeSide::kChest ? "chest" : side == TubeSide::kLeft ? "left" : side == TubeSide::kRight ? "right" : "up";
 }
@@ -490,6 +488,10 @@ OccluderLayout layout_occluders(const Mesh& ct_skin, const SimulateOptions& o) {
   const double nostril_tilt = u.in(5, 20), nostril_diameter = u.in(8, 9.6), nostril_pick = u();
   const double pilot_leaves = u.in(15, 35), pilot_length = u.in(80, 150), pilot_fall = u.in(1, 3), pilot_side = u();
   const double wrap_length = u.in(15, 30), wrap_thickness = u.in(0.5, 1.5);
+  // Hair and cap (session 13), again after every earlier draw.
+  const double brow = u.in(1, 3), moustache = u.in(3, 8), beard = u.in(5, 20), hair_pick = u();
+  const double cap_thickness = u.in(3, 10), cap_edge = u.in(22, 32), cap_fold = u.in(1, 3);
+  const double cap_phase0 = u.in(0, 2 * M_PI), cap_phase1 = u.in(0, 2 * M_PI), cap_pick = u();
 
   TubeLayout& t = L.tube;
   t.present = o.tube;
@@ -568,6 +570,26 @@ OccluderLayout layout_occluders(const Mesh& ct_skin, const SimulateOptions& o) {
 
   tex.amplitude = o.noise_texture;
   L.noise_texture = tex;
+
+  HairLayout& hair = L.hair;
+  hair.eyebrows = o.eyebrows;
+  hair.moustache = o.moustache;
+  hair.beard = o.beard;
+  hair.eyebrow_mm = brow;
+  hair.moustache_mm = moustache;
+  hair.beard_mm = o.beard_mm > 0 ? o.beard_mm : beard;
+  // Dark brown, black or grey hair: the grey is nearly as light as the skin, the black darker than any.
+  hair.colour = hair_pick < 1.0 / 3 ? Vec3(62, 44, 32) : hair_pick < 2.0 / 3 ? Vec3(30, 26, 24) : Vec3(150, 146, 140);
+  if (o.hair_colour.minCoeff() >= 0) hair.colour = o.hair_colour;
+
+  CapLayout& cap = L.cap;
+  cap.present = o.cap;
+  cap.thickness_mm = cap_thickness;
+  cap.edge_mm = cap_edge;
+  cap.fold_mm = cap_fold;
+  cap.fold_phases = {cap_phase0, cap_phase1};
+  cap.colour = cap_pick < 0.5 ? Vec3(92, 140, 192) : Vec3(96, 152, 124);  // blue or green non-woven
+  if (o.cap_colour.minCoeff() >= 0) cap.colour = o.cap_colour;
   return L;
 }
 
@@ -581,7 +603,7 @@ std::vector<LabelledMesh> occluder_meshes(const OccluderLayout& L, const Mesh& s
     if (!L.tube.wrap.empty()) out.push_back({sweep(L.tube.wrap), SceneLabel::kTape});
   }
   if (L.pilot_line.present) out.push_back({sweep(L.pilot_line.path), SceneLabel::kPilotLine});
-  const bool need_normals = L.tape.present || L.eye_pads.present;
+  const bool need_normals = L.tape.present || L.eye_pads.present || L.hair.any() || L.cap.present;
   if (need_normals && seen_skin.normals.size() != seen_skin.vertices.size())
     throw InputError("simulate: the skin mesh has no normals to lay tape or pads on");
   if (L.tape.present) out.push_back({tape_mesh(L.tape, L.anchors, seen_skin), SceneLabel::kTape});
@@ -590,6 +612,7 @@ std::vector<LabelledMesh> occluder_meshes(const OccluderLayout& L, const Mesh& s
   if (L.headrest.present)
     for (const Vec3& c : L.headrest.centres)
       out.push_back({box_mesh(c, Vec3(L.headrest.width_mm, L.headrest.depth_mm, L.headrest.height_mm)), SceneLabel::kHeadrest});
+  for (LabelledMesh& m : hair_meshes(L, seen_skin)) out.push_back(std::move(m));
   return out;
 }
 

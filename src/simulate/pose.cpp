@@ -61,8 +61,13 @@ void validate(const SimulateOptions& o) {
   if (!(o.noise_texture >= 0 && o.noise_texture <= 0.9)) bad("--noise-texture must be 0..0.9");
   if (!(std::abs(o.depth_bias_pct) <= 10)) bad("--depth-bias must be -10..10 %");
   if (!(o.depth_ring_pct >= 0 && o.depth_ring_pct <= 10)) bad("--depth-ring must be 0..10 %");
-  for (const Vec3* c : {&o.tape_colour, &o.pad_colour, &o.drape_colour})
-    if (c->minCoeff() >= 0 && !(c->maxCoeff() <= 255)) bad("--tape-colour/--pad-colour/--drape-colour: components must be 0..255");
+  for (const Vec3* c : {&o.tape_colour, &o.pad_colour, &o.drape_colour, &o.hair_colour, &o.cap_colour})
+    if (c->minCoeff() >= 0 && !(c->maxCoeff() <= 255))
+      bad("--tape-colour/--pad-colour/--drape-colour/--hair-colour/--cap-colour: components must be 0..255");
+  if (!(o.skin_colour.minCoeff() >= 0 && o.skin_colour.maxCoeff() <= 255)) bad("--skin-colour: components must be 0..255");
+  if (!(o.beard_mm == 0 || (o.beard_mm >= 1 && o.beard_mm <= 30))) bad("--beard-mm must be 1..30 mm (0 = drawn in 5..20)");
+  if (o.beard_mm > 0 && !o.beard) bad("--beard-mm needs --beard");
+  if (!(o.haze >= 0 && o.haze <= 0.6)) bad("--haze must be 0..0.6");
   // The deepest drape pixel must fit the 16-bit depth range.
   if (o.distance_mm + 1000 > 65535.0 * o.depth_scale * 1000.0) bad("--depth-scale too small for --distance: depth would overflow 16 bits");
 }

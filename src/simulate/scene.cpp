@@ -131,6 +131,13 @@ SimulatedScene render_scene(const Mesh& skin, const SimulateOptions& o) {
   // Disparity in colour pixels: depth is aligned to colour, so the shadow is sized for its focal length.
   mark_occlusion_shadow(s.depth, cam.fx, o.baseline_mm, s.invalid);
   mark_edge_halo(s.depth, o.halo_px, s.invalid);
+  const Lighting light = lighting(o);
+  if (light.shadows) s.shadow = cast_shadows(scene, s.pose.ct_to_camera, cam, s.depth, s.label, light.position_mm);
+  if (o.ointment) {
+    const FaceAnchors& f = s.occluders.anchors;
+    const Vec3 shiny[3] = {f.eyes[0], f.eyes[1], f.mouth};
+    s.ointment = ointment_mask(cam, s.pose.ct_to_camera, s.depth, s.label, shiny);
+  }
   return s;
 }
 

@@ -74,7 +74,14 @@ std::mt19937_64 stream(uint64_t seed, uint32_t index, uint32_t tag) {
   std::seed_seq seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32), index, tag};
   return std::mt19937_64(seq);
 }
-constexpr uint32_t kFrameTag = 0x0d415u, kStaticTag = 0x57a71cu;
+constexpr uint32_t kFrameTag = 0x0d415u, kStaticTag = 0x57a71cu, kShineTag = 0x5a1bu;
+
+// Ointment and tear film are mirrors to the projector (it sits beside the lens): where the surface
+// faces the camera its dots come back saturated or not at all, so the D415 matches nothing (a hole)
+// or a reflection of the room (an outlier behind the surface, as a mirror image lies). The lobe's
+// exponent, the hole rate 0.15 + 0.8 x lobe and 8 % outliers 2-15 mm deep are our choice, not a
+// measurement (docs/simulator.md).
+double specular_lobe(double cos_view) { return std::pow(std::max(0.0, cos_view), 30.0); }
 
 // The noise correlation length is the matching window, converted from native depth pixels to
 // colour pixels by the ratio of focal lengths; FWHM = window -> sigma = window / 2.355.
@@ -154,26 +161,41 @@ Capture simulate_frame(const SimulatedScene& s, const SimulateOptions& o, int fr
     mix_in(s.static_noise.empty() ? static_noise_of(cam, o) : s.static_noise, o.static_noise_share, field);
   const double unit_mm = o.depth_scale * 1000.0;
   const bool biased = o.depth_bias_pct != 0 || o.depth_ring_pct != 0;
+  const HairLayout& hair = s.occluders.hair;
+  std::mt19937_64 shine_rng = stream(o.seed, static_cast<uint32_t>(frame), kShineTag);  // its own: the other draws stay aligned
+  Normal shine(shine_rng);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
-      const bool drop = normal.uniform_open() < o.dropout;  // drawn for every pixel: streams stay aligned
+      const bool on_hair = s.label(x, y) == static_cast<uint8_t>(SceneLabel::kHair);
+      const bool drop = normal.uniform_open() < (on_hair ? std::max(o.dropout, hair.dropout) : o.dropout);  // drawn for every pixel
+      const bool shiny = !s.ointment.empty() && s.ointment(x, y);
+      const double shine_u = shiny ? shine.uniform_open() : 1, shine_v = shiny ? shine.uniform_open() : 1;
       if (s.invalid(x, y) || drop) continue;
       const double z = s.depth(x, y);
       const double z_seen = biased ? z * depth_error_factor(cam, o, x, y) : z;  // the sensor's error; the noise is z's
       const Vec3 ray = cam.unproject(x, y, 1.0).normalized();
       const double cos_inc = std::max(1e-6, -static_cast<double>(s.normal(x, y).cast<double>().dot(ray)));
       const double grazing = std::min(1.0 / cos_inc, o.grazing_noise_cap);
-      const double gain = s.noise_gain.empty() ? 1.0 : s.noise_gain(x, y);
-      const double zn = z_seen + d415_depth_rms_mm(z, o) * gain * grazing * field(x, y);
+      const double gain = (s.noise_gain.empty() ? 1.0 : s.noise_gain(x, y)) * (on_hair ? hair.noise_gain : 1.0);
+      double zn = z_seen + d415_depth_rms_mm(z, o) * gain * grazing * field(x, y);
+      if (shiny) {
+        const double lobe = specular_lobe(cos_inc);
+        if (shine_u < 0.15 + 0.8 * lobe) continue;
+        if (shine_v < 0.08) zn += 2 + 13 * (shine_v / 0.08);
+      }
       const long units = std::lround(zn / unit_mm);
       if (units >= 1 && units <= 65535) c.depth(x, y) = static_cast<uint16_t>(units);
     }
 
   // Colour: a light 60 mm above the lens (the D415 sits under an OR lamp or ring light), Lambertian
   // reflectance, a little ambient, then per-channel sensor noise.
-  const Vec3 light(0, -60, 0);
-  const double ambient = 0.12;
-  const Vec3 skin(224, 172, 140), background(70, 125, 150), tube(205, 220, 228), hose(95, 145, 205), headrest(72, 74, 80);
+  // Other lamps, their shadows, a haze and shiny ointment when the options ask (appearance.hpp).
+  const Lighting lit = lighting(o);
+  const Vec3& light = lit.position_mm;
+  const double ambient = lit.ambient;
+  const Vec3& skin = o.skin_colour;
+  const Vec3 background(70, 125, 150), tube(205, 220, 228), hose(95, 145, 205), headrest(72, 74, 80);
+  constexpr double kVeilDn = 200;  // a lit plastic cover in front of the lens scatters the room's light
   auto albedo_of = [&](SceneLabel l) -> const Vec3& {
     switch (l) {
       case SceneLabel::kSkin:
@@ -191,6 +213,10 @@ Capture simulate_frame(const SimulatedScene& s, const SimulateOptions& o, int fr
         return s.occluders.drape.colour;
       case SceneLabel::kHeadrest:
         return headrest;
+      case SceneLabel::kHair:
+        return s.occluders.hair.colour;
+      case SceneLabel::kCap:
+        return s.occluders.cap.colour;
       case SceneLabel::kBackground:
         break;
     }
@@ -200,9 +226,15 @@ Capture simulate_frame(const SimulatedScene& s, const SimulateOptions& o, int fr
     for (int x = 0; x < w; ++x) {
       const Vec3 p = cam.unproject(x, y, s.depth(x, y));
       const Vec3 l = (light - p).normalized();
-      const double lambert = std::max(0.0, static_cast<double>(s.normal(x, y).cast<double>().dot(l)));
+      const bool in_shadow = !s.shadow.empty() && s.shadow(x, y);
+      const double lambert = in_shadow ? 0.0 : std::max(0.0, static_cast<double>(s.normal(x, y).cast<double>().dot(l)));
       const Vec3& albedo = albedo_of(static_cast<SceneLabel>(s.label(x, y)));
-      const Vec3 v = albedo * (ambient + (1 - ambient) * lambert);
+      Vec3 v = albedo * (ambient + (1 - ambient) * lambert);
+      if (!s.ointment.empty() && s.ointment(x, y) && !in_shadow) {  // the lamp's highlight (Blinn-Phong)
+        const Vec3 half = (l - p.normalized()).normalized();
+        v += Vec3::Constant(150.0 * std::pow(std::max(0.0, static_cast<double>(s.normal(x, y).cast<double>().dot(half))), 40.0));
+      }
+      if (o.haze > 0) v = (1 - o.haze) * v + Vec3::Constant(o.haze * kVeilDn);
       const double nr = normal(), ng = normal(), nb = normal();
       c.color(x, y) = {to_dn(v.x() + o.color_noise_dn * nr), to_dn(v.y() + o.color_noise_dn * ng), to_dn(v.z() + o.color_noise_dn * nb)};
     }

@@ -20,7 +20,8 @@ struct SimulateOptions;
 /// Every surface the simulated camera can see. kTube is the endotracheal tube and its 15 mm
 /// connector; kHose the corrugated breathing hose beyond; kBackground the table drape behind the
 /// head; kDrape the cloth over the lower face; kPilotLine the cuff's inflation line and its pilot
-/// balloon hanging from the tube (tape wrapped around the tube is kTape).
+/// balloon hanging from the tube (tape wrapped around the tube is kTape); kHair eyebrows, a
+/// moustache or a beard standing proud of the skin the CT has; kCap a surgical cap over the forehead.
 enum class SceneLabel : uint8_t {
   kBackground = 0,
   kSkin = 1,
@@ -31,6 +32,8 @@ enum class SceneLabel : uint8_t {
   kDrape = 6,
   kHeadrest = 7,
   kPilotLine = 8,
+  kHair = 9,
+  kCap = 10,
 };
 /// True for the labels that hide skin which the CT has (everything but skin and background).
 inline bool is_occluder(SceneLabel l) { return l != SceneLabel::kBackground && l != SceneLabel::kSkin; }
@@ -146,6 +149,29 @@ struct DrapeLayout {
   Vec3 colour = Vec3::Zero();  ///< RGB albedo
 };
 
+/// Hair the CT does not show as skin (its iso-surface runs under it): a layer standing proud of
+/// the skin along its normals, tapering to nothing at its edge, with a fuzz of its own; the D415
+/// measures it worse than skin (fine dark strands scatter the projector's pattern), so its pixels get
+/// noise_gain x the depth noise and lose dropout of their depth per frame (docs/simulator.md, "Hair,
+/// cap, ointment, light").
+struct HairLayout {
+  bool eyebrows = false, moustache = false, beard = false;
+  double eyebrow_mm = 0, moustache_mm = 0, beard_mm = 0;  ///< proud of the skin at each patch's middle
+  Vec3 colour = Vec3::Zero();                             ///< RGB albedo
+  double noise_gain = 2.0, dropout = 0.3;
+  bool any() const { return eyebrows || moustache || beard; }
+};
+
+/// A surgical (bouffant) cap: everything above edge_mm over the eyes' level, thickness_mm proud of
+/// the skin (puffed cloth with folds of fold_mm), tight at its elastic edge (1 mm there, full
+/// thickness 15 mm above it).
+struct CapLayout {
+  bool present = false;
+  double thickness_mm = 0, edge_mm = 0, fold_mm = 0;
+  std::array<double, 2> fold_phases{0, 0};
+  Vec3 colour = Vec3::Zero();  ///< RGB albedo
+};
+
 struct HeadrestLayout {
   bool present = false;
   double gap_mm = 0;  ///< between the skin's lateral extreme and each bar
@@ -169,6 +195,8 @@ struct OccluderLayout {
   DrapeLayout drape;
   HeadrestLayout headrest;
   NoiseTexture noise_texture;
+  HairLayout hair;
+  CapLayout cap;
 };
 
 /// Resolves the options against the CT skin: what the options fixed, the rest drawn from
@@ -182,6 +210,13 @@ struct LabelledMesh {
 /// The occluders' surfaces. Tape and pads follow `seen_skin` (the skin the camera sees, same
 /// vertices as the CT skin the layout was made from).
 std::vector<LabelledMesh> occluder_meshes(const OccluderLayout& layout, const Mesh& seen_skin);
+
+/// The skin vertices with thickness > 0, moved that far along their normals; the triangles whose
+/// three vertices all moved (tape, pads, hair and cap lie on the skin so).
+Mesh offset_patch(const Mesh& skin, const std::vector<float>& thickness);
+
+/// The hair's and the cap's surfaces on `seen_skin` (src/simulate/hair.cpp).
+std::vector<LabelledMesh> hair_meshes(const OccluderLayout& layout, const Mesh& seen_skin);
 
 /// The noise multiplier per pixel (all ones when the amplitude is 0).
 Image<float> noise_gain_image(const NoiseTexture& texture, int width, int height);

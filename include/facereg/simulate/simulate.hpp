@@ -22,6 +22,7 @@
 #include "facereg/capture/capture.hpp"
 #include "facereg/core/types.hpp"
 #include "facereg/render/rasterize.hpp"
+#include "facereg/simulate/appearance.hpp"
 #include "facereg/simulate/occluders.hpp"
 
 namespace facereg {
@@ -70,6 +71,19 @@ struct SimulateOptions {
   /// The truth stays the head's true pose: the error is the sensor's.
   double depth_bias_pct = 0;
   double depth_ring_pct = 0;
+
+  /// What the operating room shows and the CT does not (docs/simulator.md, "Hair, cap, ointment,
+  /// light"); all off by default (the capture unchanged). Hair and cap thicknesses and colours are
+  /// drawn from the seed (beard_mm > 0 fixes the beard's); a colour with a component < 0 = drawn.
+  bool eyebrows = false, moustache = false, beard = false;
+  double beard_mm = 0;  ///< 0 = drawn in 5..20
+  Vec3 hair_colour = Vec3::Constant(-1);
+  bool cap = false;  ///< a surgical cap over the forehead above the brows
+  Vec3 cap_colour = Vec3::Constant(-1);
+  bool ointment = false;                   ///< shiny ointment / tear film on the closed eyes and the lips
+  Vec3 skin_colour = Vec3(224, 172, 140);  ///< the skin's albedo (a light skin, as before)
+  LightKind light = LightKind::kCamera;    ///< the lamp (appearance.hpp)
+  double haze = 0;                         ///< 0..0.6: colour mixed this far toward a grey veil (a sterile cover over the lens)
 
   /// The patient's skin as the camera sees it, against the CT's iso-surface (docs/simulator.md):
   /// moved along its outward normal by skin_offset_mm (iso-value / partial-volume bias) plus a
@@ -146,6 +160,8 @@ struct SimulatedScene {
   double background_z_mm = 0;
   OccluderLayout occluders;  ///< every occluder parameter used
   Image<float> noise_gain;   ///< per-pixel depth noise multiplier (the noise texture)
+  Image<uint8_t> shadow;     ///< 1 = the lamp's shadow (empty: no shadows cast)
+  Image<uint8_t> ointment;   ///< 1 = shiny skin (empty: none)
   /// The static part of the depth noise (unit variance per pixel, correlated over the matching
   /// window), shared by every frame (static_depth_noise); empty = simulate_frame draws it itself.
   Image<float> static_noise;
