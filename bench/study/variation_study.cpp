@@ -153,6 +153,30 @@ std::vector<Row> rows() {
          nasal(o, TubeSide::kUp);
          o.eye_pads = true;
        }},
+      // What the CT does not show and the operating room does (session 13): other skin tones (dlib's
+      // contrast, the skin-colour model), other lamps (shading and cast shadows, or none at all),
+      // hair standing off the skin with poor depth on it, a cap over the forehead coarse leans on,
+      // shiny ointment, a sterile cover's haze over the lens with its noisier depth.
+      {"skin tone medium (120,80,60)", [](SimulateOptions& o, std::mt19937_64&, int) { o.skin_colour = Vec3(120, 80, 60); }},
+      {"skin tone dark (70,45,35)", [](SimulateOptions& o, std::mt19937_64&, int) { o.skin_colour = Vec3(70, 45, 35); }},
+      {"overhead OR lamp (shadows)", [](SimulateOptions& o, std::mt19937_64&, int) { o.light = LightKind::kOverhead; }},
+      {"side OR lamp (shadows)", [](SimulateOptions& o, std::mt19937_64&, int) { o.light = LightKind::kSide; }},
+      {"flat shadowless light", [](SimulateOptions& o, std::mt19937_64&, int) { o.light = LightKind::kFlat; }},
+      {"eyebrows + moustache", [](SimulateOptions& o, std::mt19937_64&, int) { o.eyebrows = o.moustache = true; }},
+      {"full beard + moustache + eyebrows", [](SimulateOptions& o, std::mt19937_64&, int) { o.eyebrows = o.moustache = o.beard = true; }},
+      {"surgical cap", [](SimulateOptions& o, std::mt19937_64&, int) { o.cap = true; }},
+      {"ointment on eyes and lips", [](SimulateOptions& o, std::mt19937_64&, int) { o.ointment = true; }},
+      {"sterile cover: haze 0.4 + noise 1.5x",
+       [](SimulateOptions& o, std::mt19937_64&, int) {
+         o.haze = 0.4;
+         o.noise *= 1.5;
+       }},
+      {"dark skin + beard + cap + side lamp",
+       [](SimulateOptions& o, std::mt19937_64&, int) {
+         o.skin_colour = Vec3(70, 45, 35);
+         o.eyebrows = o.moustache = o.beard = o.cap = true;
+         o.light = LightKind::kSide;
+       }},
   };
 }
 
@@ -276,6 +300,11 @@ int run(int argc, char** argv) {
       if (so.eye_pads) occ += "+pads";
       if (so.headrest) occ += "+headrest";
       if (so.drape == DrapeEdge::kNose) occ += "+drape(nose)";
+      if (so.eyebrows) occ += "+brows";
+      if (so.moustache) occ += "+moustache";
+      if (so.beard) occ += "+beard";
+      if (so.cap) occ += "+cap";
+      if (so.ointment) occ += "+ointment";
       std::printf("| %d | %d | %+.0f | %+.0f | %+.0f | %.0f | %s | %.0fx | %s | %s | %s | %.2f | %.2f |\n", ri, i, so.yaw_deg, so.pitch_deg,
                   so.roll_deg, so.distance_mm, occ.c_str(), so.noise,
                   s.r.camera_landmarks.path.empty() ? "-" : s.r.camera_landmarks.path.c_str(),
