@@ -8,10 +8,19 @@ SkinColour forehead_skin_colour(const CtModel& model, const Capture& cap, const 
                                 const SkinColourOptions& o) {
   const Rigid cam_to_ct = ct_to_camera.inverse();
   const FaceRegion forehead = forehead_region(model.region.frame);
-  std::vector<Eigen::Vector2i> reference;
-  for (const Vec3& p : points)
-    if (forehead.contains(cam_to_ct * p)) reference.push_back(nearest_pixel(cap.camera, p));
-  return learn_skin_colour(cap, reference, o);
+  std::vector<Eigen::Vector2i> reference, face;
+  for (const Vec3& p : points) {
+    const Vec3 q = cam_to_ct * p;
+    if (forehead.contains(q)) reference.push_back(nearest_pixel(cap.camera, p));
+    if (model.region.contains(q)) face.push_back(nearest_pixel(cap.camera, p));
+  }
+  const SkinColour colour = learn_skin_colour(cap, reference, o);
+  // A forehead that is not skin-coloured is covered (a surgical cap, a drape over the head): its
+  // colour would make the skin itself "not skin". Then the face's pixels in the skin locus teach
+  // the skin's colour, as the surface search learns it (register.cpp), and the cover is left out.
+  const SkinColour in_locus = learn_skin_colour_in_locus(cap, reference, o);
+  if (2 * in_locus.reference_pixels >= colour.reference_pixels) return colour;
+  return learn_skin_colour_in_locus(cap, face, o);
 }
 
 FaceCrop crop_skin_face(const CtModel& model, const Capture& cap, const std::vector<Vec3>& points, const Rigid& ct_to_camera,
