@@ -177,6 +177,13 @@ std::vector<Row> rows() {
          o.eyebrows = o.moustache = o.beard = o.cap = true;
          o.light = LightKind::kSide;
        }},
+      // Row 43 taken apart: dark hair on dark skin (the colour cannot tell them), the haze alone.
+      {"dark skin + full beard + moustache + eyebrows",
+       [](SimulateOptions& o, std::mt19937_64&, int) {
+         o.skin_colour = Vec3(70, 45, 35);
+         o.eyebrows = o.moustache = o.beard = true;
+       }},
+      {"haze 0.4 alone", [](SimulateOptions& o, std::mt19937_64&, int) { o.haze = 0.4; }},
   };
 }
 
