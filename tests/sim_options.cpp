@@ -17,6 +17,7 @@ SimulateOptions dressed(const Dress& d, uint64_t seed) {
   so.eye_pads = d.eye_pads;
   so.depth_scale = d.depth_scale;
   so.seed = seed;
+  choose_user_depth_mode(so);  // nearer than 1280x720's Min-Z a user records at 848x480
   return so;
 }
 

@@ -18,7 +18,9 @@ struct Dress {
   double depth_scale = 0.001;  // metres per depth unit
 };
 
-// The simulator's defaults for everything else (colours, tube size and bend drawn from `seed`).
+// The simulator's defaults for everything else (colours, tube size and bend drawn from `seed`), in
+// the depth mode a user would record in at that distance (choose_user_depth_mode: 848x480 nearer
+// than 449 mm, else 1280x720).
 SimulateOptions dressed(const Dress& dress, uint64_t seed);
 // "yaw +30 pitch +0 roll +0 550 mm 1x tube tape pads drape chin" (what is on, in that order).
 std::string describe(const Dress& dress);

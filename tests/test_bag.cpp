@@ -277,8 +277,7 @@ TEST(BagAlign, SimulatedFaceMatchesTheColourCameraRendering) {
   so.dropout = 0;
   so.yaw_deg = 15;
   BagSimOptions bo;
-  bo.depth_width = 848;  // a D415 mode, coarser than colour: alignment upsamples
-  bo.depth_height = 480;
+  so.depth_mode = {848, 480};  // a D415 mode, coarser than colour: alignment upsamples
   so.width = 1280;
   so.height = 720;
   const BagSimulation sim = simulate_bag(test::prepared_ct().skin, so, bo);

@@ -171,6 +171,7 @@ TEST(Occluders, EveryOccluderShowsInDepthAndColourWithItsLabel) {
   SimulateOptions o;
   o.seed = 31;
   o.yaw_deg = 10;
+  o.depth_mode = {848, 480};  // the tube's connector stands nearer than 1280x720's Min-Z (439 mm): holes there
   const Simulation bare = simulate(sample_skin(), o);
   o.tube = o.tape = o.eye_pads = o.headrest = true;
   o.drape = DrapeEdge::kChin;

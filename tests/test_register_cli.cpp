@@ -198,9 +198,10 @@ TEST(RegisterCli, SimulatedBagRegistersLikeItsFolder) {
   SimulateOptions so;
   so.yaw_deg = 12;
   so.seed = 31;
-  BagSimOptions bo;  // depth 640x360 (fx 502, the D415's field), colour 640x480 (fx 616): a lean test
-  bo.depth_width = 640;
-  bo.depth_height = 360;
+  // Depth at the D415's native 1280x720 (fx 1004.7), colour 640x480 (fx 616). Until session 13 the
+  // bag's depth was 640x360 with the native mode's noise; at that mode's own (2 x per mm, patches
+  // 4 x the colour pixels) this pose's spread is 1.14 mm and `precision` refuses it.
+  BagSimOptions bo;
   const std::string dir = test::scratch_dir("register_cli_sim_bag");
   const Simulation sim = write_simulated_bag(dir + "/sim.bag", test::prepared_ct().skin, so, bo);
   const Rigid truth = sim.scene.pose.ct_to_camera;

@@ -79,19 +79,23 @@ SimulateOptions flat_options(double distance) {
   return o;
 }
 
+// 400 mm is nearer than 1280x720's Min-Z (439 mm): there a user records at 848x480 (f 665.6 px).
 TEST(Simulate, DepthNoiseMatchesTheD415RmsAt400And700mm) {
   for (const double z : {400.0, 700.0}) {
-    const SimulateOptions o = flat_options(z);
+    SimulateOptions o = flat_options(z);
+    const double f = z < 440 ? 665.6 : 1004.7;
+    if (z < 440) o.depth_mode = {848, 480};
     const Simulation sim = simulate(flat_target_mesh(), o);
     const NoiseStats st = patch_noise(sim, o, 60);
-    const double expected = z * z * 0.08 / (1004.7 * 55.0);  // 0.232 mm at 400, 0.709 mm at 700
+    const double expected = z * z * 0.08 / (f * 55.0);  // 0.350 mm at 400 (848x480), 0.709 mm at 700 (1280x720)
     EXPECT_NEAR(st.sigma_mm, expected, 1e-3 * expected);
     EXPECT_GT(st.n, 14000);
     EXPECT_NEAR(st.std_mm / expected, 1.0, 0.25) << "z " << z << " measured " << st.std_mm << " expected " << expected;
     EXPECT_NEAR(st.normalised_std, 1.0, 0.1) << z;
-    // Stereo windows correlate neighbours (white noise would give ~0).
-    EXPECT_GT(st.lag1_correlation, 0.5) << z;
-    EXPECT_LT(st.lag1_correlation, 0.95) << z;
+    // Stereo windows correlate neighbours (white noise would give ~0): 7 px of the mode's, sigma
+    // 1.83 px at this colour focal (lag 1: 0.93) at 1280x720, 2.75 px (0.97) at 848x480.
+    const double s = 7.0 / 2.355 * sim.scene.camera.fx / f;
+    EXPECT_NEAR(st.lag1_correlation, std::exp(-1.0 / (4 * s * s)), 0.04) << z;
     RecordProperty(z == 400 ? "std_400" : "std_700", std::to_string(st.std_mm));
     std::printf("flat target at %.0f mm: measured std %.4f mm, sigma_z %.4f mm, lag-1 correlation %.2f\n", z, st.std_mm, expected,
                 st.lag1_correlation);
@@ -103,19 +107,91 @@ TEST(Simulate, DepthNoiseMatchesTheD415RmsAt400And700mm) {
 // (0.79 at 4 px, 0.93 at the default 7, 0.97 at 12, at 640x480).
 TEST(Simulate, StereoWindowSetsTheNoiseCorrelation) {
   for (const double window : {4.0, 12.0}) {
-    SimulateOptions o = flat_options(400);
+    SimulateOptions o = flat_options(450);  // beyond 1280x720's Min-Z
     o.stereo_window_px = window;
     const Simulation sim = simulate(flat_target_mesh(), o);
     const NoiseStats st = patch_noise(sim, o, 60);
     const double s = window / 2.355 * sim.scene.camera.fx / o.depth_focal_px;
-    EXPECT_NEAR(st.std_mm / d415_depth_rms_mm(400, o), 1.0, 0.25) << window;
+    EXPECT_NEAR(st.std_mm / d415_depth_rms_mm(450, o), 1.0, 0.25) << window;
     EXPECT_NEAR(st.lag1_correlation, std::exp(-1.0 / (4 * s * s)), 0.04) << window;
     std::printf("window %.0f px: std %.4f mm (sigma_z %.4f), lag-1 correlation %.3f (Gaussian %.3f)\n", window, st.std_mm,
-                d415_depth_rms_mm(400, o), st.lag1_correlation, std::exp(-1.0 / (4 * s * s)));
+                d415_depth_rms_mm(450, o), st.lag1_correlation, std::exp(-1.0 / (4 * s * s)));
   }
   SimulateOptions bad;
   bad.stereo_window_px = 0;
   EXPECT_THROW(validate(bad), InputError);
+}
+
+// The depth mode (SimulateOptions::depth_mode): Min-Z = f B / (126 + shift) with f the mode's focal
+// (Intel's formula: 439 mm at 1280x720, 291 mm at 848x480); nothing nearer gets a depth. A coarser
+// mode's noise is 1280 / 848 = 1.51 x per mm and correlates over 1.51 x the colour pixels.
+TEST(Simulate, DepthModeSetsMinZNoiseAndCorrelation) {
+  SimulateOptions o = flat_options(420);
+  EXPECT_NEAR(simulated_min_z_mm(o), 1004.7 * 55 / 126, 1e-9);
+  EXPECT_NEAR(simulated_min_z_mm(o), 438.6, 0.1);
+  const NoiseStats native = patch_noise(simulate(flat_target_mesh(), o), o, 60);
+  EXPECT_EQ(native.n, 0) << "a wall at 420 mm is nearer than 1280x720's Min-Z: no depth";
+  o.depth_mode.disparity_shift_px = 40;  // the search window moved nearer: Min-Z 333 mm
+  EXPECT_NEAR(simulated_min_z_mm(o), 1004.7 * 55 / 166, 1e-9);
+  EXPECT_GT(patch_noise(simulate(flat_target_mesh(), o), o, 60).n, 14000);
+  o.depth_mode = {848, 480};
+  EXPECT_NEAR(simulated_depth_focal_px(o), 665.6, 0.05);
+  EXPECT_NEAR(simulated_min_z_mm(o), 290.5, 0.1);
+  const Simulation sim = simulate(flat_target_mesh(), o);
+  EXPECT_DOUBLE_EQ(sim.frames[0].depth_focal_px, simulated_depth_focal_px(o));
+  const NoiseStats st = patch_noise(sim, o, 60);
+  const double expected = 420.0 * 420.0 * 0.08 / (665.6 * 55.0);
+  const double s = 7.0 / 2.355 * sim.scene.camera.fx / 665.6;  // 2.75 px at 640x480 (1.83 px at 1280x720's focal)
+  std::printf("848x480 at 420 mm: std %.4f mm (sigma_z %.4f), lag-1 correlation %.3f (Gaussian %.3f)\n", st.std_mm, expected,
+              st.lag1_correlation, std::exp(-1.0 / (4 * s * s)));
+  EXPECT_GT(st.n, 14000);
+  EXPECT_NEAR(d415_depth_rms_mm(420, o) / d415_depth_rms_mm(420, flat_options(420)), 1280.0 / 848.0, 0.01);
+  EXPECT_NEAR(st.std_mm / expected, 1.0, 0.25);
+  EXPECT_NEAR(st.lag1_correlation, std::exp(-1.0 / (4 * s * s)), 0.04);
+  o = flat_options(420);
+  o.clip_min_z = false;  // the simulator before Min-Z: depth at any range
+  EXPECT_GT(patch_noise(simulate(flat_target_mesh(), o), o, 60).n, 14000);
+  SimulateOptions bad;
+  bad.depth_mode = {8, 480};
+  EXPECT_THROW(validate(bad), InputError);
+}
+
+// The face's nose nearer than Min-Z: those pixels have no depth, the rest of the face keeps the very
+// depth the simulator drew without Min-Z.
+TEST(Simulate, FaceNearerThanMinZLosesItsNose) {
+  SimulateOptions o;
+  o.distance_mm = 410;  // the nose tip 29 mm nearer than 1280x720's Min-Z
+  const Simulation sim = simulate(sample_skin(), o);
+  SimulateOptions unclipped = o;
+  unclipped.clip_min_z = false;
+  const Simulation all = simulate(sample_skin(), unclipped);
+  int near = 0, near_with_depth = 0, near_unclipped = 0, beyond = 0, beyond_same = 0;
+  for (int y = 0; y < sim.scene.camera.height; ++y)
+    for (int x = 0; x < sim.scene.camera.width; ++x) {
+      if (sim.scene.label(x, y) != static_cast<uint8_t>(SceneLabel::kSkin)) continue;
+      if (sim.scene.depth(x, y) < simulated_min_z_mm(o)) {
+        ++near;
+        near_with_depth += sim.frames[0].depth(x, y) != 0;
+        near_unclipped += all.frames[0].depth(x, y) != 0;
+      } else {
+        ++beyond;
+        beyond_same += sim.frames[0].depth(x, y) == all.frames[0].depth(x, y);
+      }
+    }
+  std::printf("face at 410 mm, 1280x720: %d skin pixels nearer than Min-Z (%d with depth; %d without Min-Z), %d beyond (%d the same)\n",
+              near, near_with_depth, near_unclipped, beyond, beyond_same);
+  EXPECT_GT(near, 2000);  // the nose and the brows: 7871 at this pose
+  EXPECT_EQ(near_with_depth, 0);
+  EXPECT_GT(near_unclipped, near / 2);
+  EXPECT_EQ(beyond_same, beyond);
+  o.depth_mode = {848, 480};  // what a user records in at this range: the nose is back
+  const Simulation coarse = simulate(sample_skin(), o);
+  int nose = 0;
+  for (int y = 0; y < coarse.scene.camera.height; ++y)
+    for (int x = 0; x < coarse.scene.camera.width; ++x)
+      nose += coarse.scene.depth(x, y) < 438.6 && coarse.scene.label(x, y) == static_cast<uint8_t>(SceneLabel::kSkin) &&
+              coarse.frames[0].depth(x, y) != 0;
+  EXPECT_GT(nose, near / 2);
 }
 
 // Over the frames of a still target a pixel varies by the temporal part of the noise only:

@@ -63,7 +63,7 @@ TEST(TrackCli, FolderAndBagAreTrackedAndScoredPerFrame) {
   const std::string bag_dir = test::scratch_dir("track_cli_bag");
   const std::string bag = bag_dir + "/moving.bag";
   s = test::run_cli("simulate --ct " + test::sample_nrrd() + " --out " + bag_dir + " --bag " + bag +
-                    " --width 640 --height 480 --depth-width 640 --depth-height 480 --frames 4 --motion 'drift=3,2' --seed 5");
+                    " --width 640 --height 480 --frames 4 --motion 'drift=3,2' --seed 5");  // depth at the native 1280x720
   ASSERT_EQ(s.exit_code, 0) << s.err;
   expect_tracked(bag, bag_dir, test::scratch_dir("track_cli_bag_out"), 4, -1);
 }

@@ -24,7 +24,8 @@ struct SimulateArgs {
   std::string tube_side = "chest", tube_from = "lips", drape = "none";
   std::vector<double> tape_colour, pad_colour, drape_colour;  // R,G,B when given
   SimulateOptions options;
-  std::string bag;  // simulate --bag: a RealSense recording instead of the folder (bag_sim.hpp)
+  std::string depth_mode;  // --depth-mode WxH, parsed into options.depth_mode
+  std::string bag;         // simulate --bag: a RealSense recording instead of the folder (bag_sim.hpp)
   BagSimOptions bag_options;
   std::string motion;   // --motion SPEC: every frame at its own pose (motion.hpp); empty = the same pose
   std::string swap_ct;  // the head seen from the motion's swap frame on
@@ -233,6 +234,10 @@ int run_simulate(SimulateArgs& a) {
                      {"subpixel", o.subpixel},
                      {"baseline_mm", o.baseline_mm},
                      {"depth_focal_px", o.depth_focal_px},
+                     {"depth_mode", std::to_string(o.depth_mode.width) + "x" + std::to_string(o.depth_mode.height)},
+                     {"depth_mode_focal_px", simulated_depth_focal_px(o)},
+                     {"disparity_shift_px", o.depth_mode.disparity_shift_px},
+                     {"min_z_mm", simulated_min_z_mm(o)},
                      {"stereo_window_px", o.stereo_window_px},
                      {"grazing_invalid_deg", o.grazing_invalid_deg},
                      {"grazing_noise_cap", o.grazing_noise_cap},
@@ -262,8 +267,8 @@ int run_simulate(SimulateArgs& a) {
   if (!a.bag.empty()) {  // the truth is the colour camera's; the depth imager sits at depth_to_color^-1
     const Mat4 d2c = a.bag_options.depth_to_color.matrix();
     j["bag"] = {{"path", a.bag},
-                {"depth_width", a.bag_options.depth_width},
-                {"depth_height", a.bag_options.depth_height},
+                {"depth_width", o.depth_mode.width},
+                {"depth_height", o.depth_mode.height},
                 {"depth_fx", simulated_depth_camera(a.options, a.bag_options).fx},
                 {"depth_to_color_mm",
                  {{d2c(0, 0), d2c(0, 1), d2c(0, 2), d2c(0, 3)},
@@ -352,9 +357,21 @@ void add_simulate(CLI::App& app, Runner& run) {
         if (!cmd->count("--width")) args->options.width = 1280;
         if (!cmd->count("--height")) args->options.height = 720;
       });
-  cmd->add_option("--depth-width", args->bag_options.depth_width, "Bag: depth imager width, px")->capture_default_str();
-  cmd->add_option("--depth-height", args->bag_options.depth_height, "Bag: depth imager height, px")->capture_default_str();
-  cmd->add_option("--depth-fx", args->bag_options.depth_fx, "Bag: depth focal length, px (default: the D415's, 1004.7 px at 1280x720)");
+  cmd->add_option("--depth-mode", args->depth_mode, std::string("Depth mode: ") + kDepthModeHelp + "; its focal sets the noise and Min-Z")
+      ->check([](const std::string& v) {
+        DepthMode m;
+        return parse_depth_mode(v.c_str(), m) ? std::string() : "expected WxH, 16..4096 px each, e.g. 848x480";
+      })
+      ->each([&o](const std::string& v) { parse_depth_mode(v.c_str(), o.depth_mode); });
+  cmd->add_option("--depth-width", o.depth_mode.width, "Depth imager width, px (the depth mode's; bag: its stream)")->capture_default_str();
+  cmd->add_option("--depth-height", o.depth_mode.height, "Depth imager height, px (the depth mode's; bag: its stream)")
+      ->capture_default_str();
+  cmd->add_option("--disparity-shift", o.depth_mode.disparity_shift_px, "D4 disparity shift, px: Min-Z = f B / (126 + shift)")
+      ->capture_default_str();
+  cmd->add_flag_function(
+      "--no-min-z", [&o](int64_t) { o.clip_min_z = false; }, "Depth at any range: no Min-Z holes (the simulator before session 13)");
+  cmd->add_option("--depth-fx", args->bag_options.depth_fx,
+                  "Bag: depth camera focal length, px (default: the depth mode's, 1004.7 px at 1280x720)");
   cmd->callback([&run, args] { run = [args] { return guarded("simulate", [args] { return run_simulate(*args); }); }; });
 }
 

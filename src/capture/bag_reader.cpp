@@ -395,6 +395,7 @@ Capture BagReader::read(int frame) const {
     const Image<uint16_t> raw = impl_->depth(frame, &units);
     cap.camera = impl_->info.color_camera.pinhole;
     cap.depth_scale = units;
+    cap.depth_focal_px = impl_->info.depth_camera.pinhole.fx;  // the recorded mode's: its noise, correlation and Min-Z
     cap.depth = impl_->aligner->align(raw, units);
     cap.color = undistort_image(impl_->color(impl_->color_for_depth[frame]), impl_->info.color_camera);
     if (std::none_of(cap.depth.data.begin(), cap.depth.data.end(), [](uint16_t d) { return d != 0; }))

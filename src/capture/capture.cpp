@@ -1,6 +1,8 @@
 // The capture folder (Open3D RealSense recorder layout):
 //   camera_intrinsic.json  {"width", "height", "intrinsic_matrix": [fx,0,0, 0,fy,0, cx,cy,1] (column-major),
-//                           optional "depth_scale" (metres per depth unit, default 0.001)}
+//                           optional "depth_scale" (metres per depth unit, default 0.001),
+//                           optional "depth_focal_px" (the depth imagers' focal length in the mode
+//                           recorded, px: 1004.7 at the D415's 1280x720, 665.6 at 848x480; absent = not known)}
 //   color/NNNNNN.{jpg,png}  8-bit RGB
 //   depth/NNNNNN.png        16-bit grayscale, aligned to colour, 0 = no data
 // Every failure is an InputError of one line naming the file and what is wrong.
@@ -96,6 +98,13 @@ void read_intrinsics(const fs::path& file, Capture& cap) {
     if (!j["depth_scale"].is_number() || !(j["depth_scale"].get<double>() > 0) || !std::isfinite(j["depth_scale"].get<double>()))
       fail(file, "\"depth_scale\" must be a positive number (metres per depth unit)");
     cap.depth_scale = j["depth_scale"].get<double>();
+  }
+  cap.depth_focal_px = 0;
+  if (j.contains("depth_focal_px")) {
+    const nlohmann::json& f = j["depth_focal_px"];
+    if (!f.is_number() || !(f.get<double>() >= 50 && f.get<double>() <= 20000))
+      fail(file, "\"depth_focal_px\" must be a number 50..20000 (the depth imagers' focal length in the recorded mode, px)");
+    cap.depth_focal_px = f.get<double>();
   }
 }
 
@@ -324,6 +333,7 @@ void write_capture(const std::string& dir, const Capture& capture, int frame) {
   j["height"] = cam.height;
   j["intrinsic_matrix"] = {cam.fx, 0.0, 0.0, 0.0, cam.fy, 0.0, cam.cx, cam.cy, 1.0};
   j["depth_scale"] = capture.depth_scale;
+  if (capture.depth_focal_px > 0) j["depth_focal_px"] = capture.depth_focal_px;
   write_text_atomically((root / "camera_intrinsic.json").string(), j.dump(2) + "\n");
 
   dlib::array2d<dlib::rgb_pixel> color(cam.height, cam.width);

@@ -17,18 +17,18 @@ Rigid BagSimOptions::default_depth_to_color() {
 
 PinholeCamera simulated_depth_camera(const SimulateOptions& options, const BagSimOptions& b) {
   PinholeCamera cam;
-  cam.width = b.depth_width;
-  cam.height = b.depth_height;
-  cam.fx = cam.fy = b.depth_fx > 0 ? b.depth_fx : options.depth_focal_px * b.depth_width / 1280.0;
-  cam.cx = 0.5 * (b.depth_width - 1);
-  cam.cy = 0.5 * (b.depth_height - 1);
+  cam.width = options.depth_mode.width;
+  cam.height = options.depth_mode.height;
+  cam.fx = cam.fy = b.depth_fx > 0 ? b.depth_fx : simulated_depth_focal_px(options);
+  cam.cx = 0.5 * (cam.width - 1);
+  cam.cy = 0.5 * (cam.height - 1);
   return cam;
 }
 
 BagSimulation simulate_bag(const Mesh& skin, const SimulateOptions& options, const BagSimOptions& b, const MotionSpec* motion,
                            const Mesh* other_skin) {
-  if (b.depth_width < 16 || b.depth_height < 16 || b.depth_width > 4096 || b.depth_height > 4096 || !(b.depth_fx >= 0))
-    throw InputError("simulate: the depth camera needs 16..4096 px and fx >= 0");
+  validate(options);
+  if (!(b.depth_fx >= 0)) throw InputError("simulate: the depth camera needs fx >= 0");
   BagSimulation out;
   SimulateOptions depth_view = options;
   depth_view.render_other_view = true;

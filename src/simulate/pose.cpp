@@ -30,8 +30,20 @@ PinholeCamera d415_color_camera(int width, int height) {
   return cam;
 }
 
+double simulated_depth_focal_px(const SimulateOptions& o) { return depth_mode_focal_px(o.depth_mode, o.depth_focal_px); }
+
+double simulated_min_z_mm(const SimulateOptions& o) {
+  return o.clip_min_z ? depth_min_z_mm(simulated_depth_focal_px(o), o.depth_mode.disparity_shift_px, o.baseline_mm) : 0.0;
+}
+
+void choose_user_depth_mode(SimulateOptions& o, double margin_mm) {
+  if (!o.clip_min_z) return;
+  o.depth_mode = DepthMode{1280, 720, o.depth_mode.disparity_shift_px};
+  if (o.distance_mm < simulated_min_z_mm(o) + margin_mm) o.depth_mode = DepthMode{848, 480, o.depth_mode.disparity_shift_px};
+}
+
 double d415_depth_rms_mm(double z_mm, const SimulateOptions& o) {
-  return o.noise * z_mm * z_mm * o.subpixel / (o.depth_focal_px * o.baseline_mm);
+  return o.noise * z_mm * z_mm * o.subpixel / (simulated_depth_focal_px(o) * o.baseline_mm);
 }
 
 void validate(const SimulateOptions& o) {
@@ -46,6 +58,9 @@ void validate(const SimulateOptions& o) {
   if (!(o.fx >= 0) || !(o.fy >= 0) || !finite(o.fx) || !finite(o.fy)) bad("--fx/--fy must be positive (0 = D415 default)");
   if (o.frames < 1 || o.frames > 10000) bad("--frames must be 1..10000");
   if (!(o.dropout >= 0 && o.dropout < 1)) bad("dropout must be in [0, 1)");
+  if (o.depth_mode.width < 16 || o.depth_mode.height < 16 || o.depth_mode.width > 4096 || o.depth_mode.height > 4096)
+    bad("--depth-mode must be 16..4096 px each way");
+  if (!(o.depth_mode.disparity_shift_px >= 0 && o.depth_mode.disparity_shift_px <= 512)) bad("--disparity-shift must be 0..512 px");
   if (!(o.stereo_window_px >= 1 && o.stereo_window_px <= 31)) bad("--stereo-window must be 1..31 px");
   if (!(o.static_noise_share >= 0 && o.static_noise_share <= 1)) bad("--static-noise-share must be 0..1");
   if (!(std::abs(o.skin_offset_mm) <= 5)) bad("--skin-offset must be -5..5 mm");

@@ -131,6 +131,10 @@ SimulatedScene render_scene(const Mesh& skin, const SimulateOptions& o) {
   // Disparity in colour pixels: depth is aligned to colour, so the shadow is sized for its focal length.
   mark_occlusion_shadow(s.depth, cam.fx, o.baseline_mm, s.invalid);
   mark_edge_halo(s.depth, o.halo_px, s.invalid);
+  // Nearer than Min-Z the disparity lies beyond the matcher's search range: no depth there.
+  const double min_z = simulated_min_z_mm(o);
+  for (size_t i = 0; i < s.depth.data.size(); ++i)
+    if (s.depth.data[i] < min_z) s.invalid.data[i] = 1;
   return s;
 }
 

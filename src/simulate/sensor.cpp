@@ -76,10 +76,10 @@ std::mt19937_64 stream(uint64_t seed, uint32_t index, uint32_t tag) {
 }
 constexpr uint32_t kFrameTag = 0x0d415u, kStaticTag = 0x57a71cu;
 
-// The noise correlation length is the matching window, converted from native depth pixels to
-// colour pixels by the ratio of focal lengths; FWHM = window -> sigma = window / 2.355.
+// The noise correlation length is the matching window, converted from the depth mode's pixels to
+// the rendered camera's by the ratio of focal lengths; FWHM = window -> sigma = window / 2.355.
 double noise_sigma_px(const PinholeCamera& cam, const SimulateOptions& o) {
-  return std::max(0.5, o.stereo_window_px / 2.355 * cam.fx / o.depth_focal_px);
+  return std::max(0.5, o.stereo_window_px / 2.355 * cam.fx / simulated_depth_focal_px(o));
 }
 
 // own = sqrt(share) * shared + sqrt(1 - share) * own: unit variance stays unit variance.
@@ -145,6 +145,7 @@ Capture simulate_frame(const SimulatedScene& s, const SimulateOptions& o, int fr
   Capture c;
   c.camera = cam;
   c.depth_scale = o.depth_scale;
+  c.depth_focal_px = simulated_depth_focal_px(o);
   c.depth = Image<uint16_t>(w, h, 0);
   c.color = Image<Rgb>(w, h);
 

@@ -14,6 +14,10 @@ namespace facereg {
 struct Capture {
   PinholeCamera camera;        ///< colour intrinsics; depth is aligned to colour
   double depth_scale = 0.001;  ///< metres per depth unit
+  /// The depth imagers' focal length (px) in the mode the depth was recorded at (depth_mode.hpp:
+  /// it sets the noise per mm of depth, the noise correlation's width and Min-Z); 0 = not known
+  /// (a folder without "depth_focal_px": taken as the native 1280 x 720's where needed).
+  double depth_focal_px = 0;
   Image<Rgb> color;
   Image<uint16_t> depth;  ///< 0 = no data
   double depth_mm(int x, int y) const { return depth(x, y) * depth_scale * 1000.0; }

@@ -9,9 +9,9 @@
 
 namespace facereg {
 
+/// The depth imager's resolution is SimulateOptions::depth_mode, the one the noise and Min-Z follow.
 struct BagSimOptions {
-  int depth_width = 1280, depth_height = 720;
-  double depth_fx = 0;  ///< 0: SimulateOptions::depth_focal_px (native 1280x720) scaled to depth_width
+  double depth_fx = 0;  ///< 0: simulated_depth_focal_px (the native focal scaled to the depth mode)
   /// Depth imager (left IR) -> colour camera, mm: the D415's colour camera sits ~15 mm to the
   /// right of the left imager, with a factory rotation well under 0.5 deg.
   Rigid depth_to_color = default_depth_to_color();

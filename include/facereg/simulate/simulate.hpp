@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "facereg/capture/capture.hpp"
+#include "facereg/capture/depth_mode.hpp"
 #include "facereg/core/types.hpp"
 #include "facereg/render/rasterize.hpp"
 #include "facereg/simulate/occluders.hpp"
@@ -80,11 +81,18 @@ struct SimulateOptions {
   double skin_deform_wavelength_mm = 60;
 
   /// Sensor model (docs/simulator.md). Defaults are the D415's.
-  double dropout = 0.01;              ///< fraction of valid pixels randomly lost
-  double subpixel = 0.08;             ///< stereo matching subpixel RMS (px)
-  double baseline_mm = 55.0;          ///< left-right imager baseline
-  double depth_focal_px = 1004.7;     ///< depth imager focal length at native 1280x720, HFOV 65 deg
-  double stereo_window_px = 7.0;      ///< matching window at native resolution: the noise correlation
+  double dropout = 0.01;           ///< fraction of valid pixels randomly lost
+  double subpixel = 0.08;          ///< stereo matching subpixel RMS (px)
+  double baseline_mm = 55.0;       ///< left-right imager baseline
+  double depth_focal_px = 1004.7;  ///< depth imager focal length at native 1280x720, HFOV 65 deg
+  double stereo_window_px = 7.0;   ///< matching window in the depth mode's pixels: the noise correlation
+  /// The depth imagers' output mode (capture/depth_mode.hpp): their focal length there (the native
+  /// one scaled) sets the depth noise z^2 s / (f B) and the noise correlation's width in colour
+  /// pixels (the matching window is fixed in the mode's pixels), and Min-Z: nothing nearer than
+  /// f B / (126 + disparity shift) gets a depth (a hole, as the sensor gives). Native 1280 x 720:
+  /// Min-Z 439 mm; 848 x 480: 291 mm at 1.51 x the noise. docs/simulator.md, "Depth modes and Min-Z".
+  DepthMode depth_mode;
+  bool clip_min_z = true;             ///< false: depth at any range (the simulator before session 13)
   double grazing_invalid_deg = 78.0;  ///< incidence beyond this: no depth
   double grazing_noise_cap = 3.0;     ///< noise grows as 1/cos(incidence), at most this factor
   double halo_px = 2.0;               ///< invalid band around depth discontinuities (colour px)
@@ -107,7 +115,19 @@ struct SimulateOptions {
 /// modes with another aspect ratio crop the sensor, so the scale is max(W/1920, H/1080).
 PinholeCamera d415_color_camera(int width, int height);
 
-/// RMS depth noise of the D415 at depth z (mm): z^2 * subpixel / (depth_focal_px * baseline) * noise.
+/// The depth imagers' focal length (px) in options.depth_mode (depth_focal_px is the native one's).
+double simulated_depth_focal_px(const SimulateOptions& options);
+/// The nearest depth (mm) the depth mode sees: 0 when options.clip_min_z is off.
+double simulated_min_z_mm(const SimulateOptions& options);
+
+/// The depth mode a user records in at options.distance_mm (the nearest skin): the native 1280x720
+/// where that lies at least margin_mm beyond its Min-Z, else 848x480 (Min-Z 291 mm): nearer, the
+/// nose's holes are plain in the viewer, and 10 mm is well above the noise there. options.depth_mode
+/// is set; nothing changes without Min-Z (clip_min_z false).
+void choose_user_depth_mode(SimulateOptions& options, double margin_mm = 10);
+
+/// RMS depth noise of the D415 at depth z (mm): z^2 * subpixel / (f * baseline) * noise, f the
+/// depth mode's focal length (simulated_depth_focal_px).
 double d415_depth_rms_mm(double z_mm, const SimulateOptions& options);
 
 /// Throws InputError naming the option when `options` cannot be simulated.
@@ -142,7 +162,7 @@ struct SimulatedScene {
   Image<float> depth;      ///< exact camera z (mm) of the first surface per pixel, background included
   Image<uint8_t> label;    ///< SceneLabel
   Image<Vec3f> normal;     ///< unit normal in the camera frame, toward the camera side of the surface
-  Image<uint8_t> invalid;  ///< 1 = no depth in any frame: grazing, stereo occlusion shadow, edge halo
+  Image<uint8_t> invalid;  ///< 1 = no depth in any frame: grazing, stereo occlusion shadow, edge halo, nearer than Min-Z
   double background_z_mm = 0;
   OccluderLayout occluders;  ///< every occluder parameter used
   Image<float> noise_gain;   ///< per-pixel depth noise multiplier (the noise texture)
