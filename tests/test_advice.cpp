@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -53,13 +54,25 @@ TEST(Advice, RefusedFarNoisyCaptureIsAdvisedADistanceWhereItRegisters) {
   ASSERT_TRUE(a.computed);
   EXPECT_TRUE(a.given);
   EXPECT_NE(r.reason.find("would be expected to pass"), std::string::npos);
-  // Within the band the verdict was measured on (400-800 mm), nearer than now, and expected to pass.
+  // The capture says its depth mode (1280x720): the nose must stay beyond its Min-Z (439 mm), so the
+  // nearest advised is Min-Z + the face's relief (its median over its nearest point) + 10 mm, not
+  // the 420 mm the prediction aims at; there the spread is predicted under the limit, over the aim.
+  EXPECT_TRUE(a.depth_mode_known);
+  EXPECT_FALSE(a.depth_mode_changed);  // 848x480's Min-Z is nearer, but its spread 2.3 x at one depth
+  EXPECT_EQ(a.depth_mode.width, 1280);
+  EXPECT_NEAR(a.min_z_mm, 1004.7 * 55 / 126, 1e-6);
+  std::printf("face relief %.1f mm, nearest %.1f mm\n", a.relief_mm, a.nearest_mm);
+  EXPECT_GT(a.relief_mm, 15);  // 26 mm at this pose: the nose turned away
+  EXPECT_LT(a.relief_mm, 60);
+  EXPECT_NEAR(a.nearest_mm, a.min_z_mm + a.relief_mm + AdviceOptions{}.min_z_margin_mm, 1e-6);
+  EXPECT_FALSE(a.nearest_by_frame);
   EXPECT_TRUE(a.passes_at_advised);
-  EXPECT_GT(a.advised_depth_mm, a.nearest_mm);  // not clamped: the prediction reached the aim
-  EXPECT_NEAR(a.advised_depth_mm, 420, 10);     // 520 at session 11's margin of 0.9
+  EXPECT_DOUBLE_EQ(a.advised_depth_mm, a.nearest_mm);  // clamped: the aim lies nearer than the nose allows
+  EXPECT_NEAR(a.advised_depth_mm, 475, 10);
   EXPECT_LT(a.advised_depth_mm, r.evidence.median_depth_mm - 40);
   EXPECT_DOUBLE_EQ(a.aimed_mm, AdviceOptions{}.margin * a.limit_mm);
-  EXPECT_NEAR(a.predicted_at_advised_mm, a.aimed_mm, 0.03);
+  EXPECT_GT(a.predicted_at_advised_mm, a.aimed_mm);
+  EXPECT_LE(a.predicted_at_advised_mm, a.limit_mm);
   EXPECT_GT(a.limit_depth_mm, a.advised_depth_mm);
   // The simulator's sensor repeats half its noise variance from frame to frame: the measured
   // fusion reads that share back, and more frames alone cannot reach the limit at 2x and this far.
@@ -97,6 +110,25 @@ TEST(Advice, RefusedFarNoisyCaptureIsAdvisedADistanceWhereItRegisters) {
   EXPECT_LT(a.distance_exponent, first);
   EXPECT_NEAR(fit_own / full, 1.0, 0.02);
   std::printf("at k = %.3f: law %.4f mm, full covariance %.4f mm (now %.4f)\n", k, law, full, r.evidence.predicted_spread_mm);
+  // The same capture in 848x480 (f 665.6 px): the stereo noise 1.51 x per point, the noise patch
+  // 2.28 x the colour pixels: at one depth the spread ~ (1004.7 / 665.6)^2 = 2.28 x, less the
+  // quantisation's and the CT model's share, which do not change.
+  const double coarse = predict_precision_spread_mm(noise_only, r.noise, VerdictThresholds{}, a.advised_depth_mm, 0, {}, 0, 665.6);
+  std::printf("848x480 at the advised depth: %.4f mm against %.4f (x %.3f)\n", coarse, law, coarse / law);
+  EXPECT_GT(coarse / law, 1.9);
+  EXPECT_LT(coarse / law, 2.28);
+
+  // Where the capture does not say its mode (a folder without depth_focal_px), the floor is the
+  // fixed 400 mm and the advice is the prediction's own (420 mm; 520 at session 11's margin of 0.9).
+  std::vector<Capture> unknown = sim.frames;
+  for (Capture& c : unknown) c.depth_focal_px = 0;
+  const CaptureAdvice u = register_frames(s.model, unknown, s.detector).advice;
+  std::printf("mode unknown: advised %.0f (nearest %.0f), predicted %.3f\n", u.advised_depth_mm, u.nearest_mm, u.predicted_at_advised_mm);
+  EXPECT_FALSE(u.depth_mode_known);
+  EXPECT_DOUBLE_EQ(u.nearest_mm, AdviceOptions{}.min_face_depth_mm);
+  EXPECT_GT(u.advised_depth_mm, u.nearest_mm);  // not clamped: the prediction reached the aim
+  EXPECT_NEAR(u.advised_depth_mm, 420, 10);
+  EXPECT_NEAR(u.predicted_at_advised_mm, u.aimed_mm, 0.03);
 
   // The same face re-captured at the advised depth (the camera moved along its axis), new noise.
   const Simulation again = far_capture(6102, a.advised_depth_mm - r.evidence.median_depth_mm);
@@ -183,19 +215,53 @@ TEST(Advice, RegistrationJsonSaysTheAdvisedDepth) {
   EXPECT_TRUE(a["expected_to_pass_at_advised"].get<bool>());
   EXPECT_NEAR(limit, 2.0 / 3.0, 1e-9);
   EXPECT_DOUBLE_EQ(a["aimed_mm"].get<double>(), AdviceOptions{}.margin * limit);
-  EXPECT_NEAR(a["predicted_at_advised_mm"].get<double>(), a["aimed_mm"].get<double>(), 0.03);
-  EXPECT_GT(advised, a["nearest_face_depth_mm"].get<double>());
+  // The simulated folder says its depth mode: the nearest is 1280x720's Min-Z under the face's relief.
+  EXPECT_EQ(a["depth_mode"], "1280x720");
+  EXPECT_EQ(a["depth_mode_changed"], false);
+  EXPECT_NEAR(a["depth_min_z_mm"].get<double>(), 438.6, 0.1);
+  EXPECT_GT(a["predicted_at_advised_mm"].get<double>(), a["aimed_mm"].get<double>());
+  EXPECT_LE(a["predicted_at_advised_mm"].get<double>(), limit);
+  EXPECT_DOUBLE_EQ(advised, a["nearest_face_depth_mm"].get<double>());
   EXPECT_LT(advised, face - 40);
   EXPECT_GT(a["distance_exponent"].get<double>(), 2);
-  EXPECT_DOUBLE_EQ(std::fmod(advised, 10.0), 0.0);  // rounded down to 10 mm
   EXPECT_GT(a["limit_face_depth_mm"].get<double>(), advised);
   EXPECT_EQ(a["nearest_set_by"], "sensor");
-  EXPECT_DOUBLE_EQ(a["nearest_face_depth_mm"].get<double>(), AdviceOptions{}.min_face_depth_mm);
+  EXPECT_NEAR(a["nearest_face_depth_mm"].get<double>(),
+              a["depth_min_z_mm"].get<double>() + a["face_relief_mm"].get<double>() + AdviceOptions{}.min_z_margin_mm, 1e-6);
   EXPECT_EQ(a["frames_fused"], 10);
   EXPECT_EQ(a["frames_needed"], 0);
   char said[64];
   std::snprintf(said, sizeof said, "the camera at <= %.0f mm from the face", advised);
   EXPECT_NE(j["reason"].get<std::string>().find(said), std::string::npos) << j["reason"];
+
+  // The same folder without its depth mode (an Open3D recorder's): the fixed 400 mm floor and no
+  // mode; `register --depth-mode 1280x720` gives it back.
+  const std::string intrinsics = cap + "/camera_intrinsic.json";
+  auto k = test::read_json(intrinsics);
+  ASSERT_TRUE(k.contains("depth_focal_px"));
+  EXPECT_NEAR(k["depth_focal_px"].get<double>(), 1004.7, 1e-9);
+  k.erase("depth_focal_px");
+  std::ofstream(intrinsics) << k.dump(2) << "\n";
+  for (const std::string mode : {"", "1280x720"}) {
+    const std::string out2 = test::scratch_dir("advice_cli_far_out_mode" + mode);
+    const auto again = test::run_cli("register --ct-model " + test::ct_model_dir() + " --capture " + cap + " --out " + out2 +
+                                     " --no-report" + (mode.empty() ? "" : " --depth-mode " + mode));
+    ASSERT_EQ(again.exit_code, 3) << again.err;
+    const auto b = test::read_json(out2 + "/registration.json")["advice"];
+    std::printf("--depth-mode '%s': advised %.0f, nearest %.0f\n", mode.c_str(), b["advised_face_depth_mm"].get<double>(),
+                b["nearest_face_depth_mm"].get<double>());
+    if (mode.empty()) {
+      EXPECT_FALSE(b.contains("depth_mode"));
+      EXPECT_DOUBLE_EQ(b["nearest_face_depth_mm"].get<double>(), AdviceOptions{}.min_face_depth_mm);
+      EXPECT_DOUBLE_EQ(std::fmod(b["advised_face_depth_mm"].get<double>(), 10.0), 0.0);  // rounded down to 10 mm
+    } else {
+      EXPECT_EQ(b["depth_mode"], "1280x720");
+      EXPECT_DOUBLE_EQ(b["advised_face_depth_mm"].get<double>(), advised);
+    }
+  }
+  const auto wrong = test::run_cli("register --ct-model " + test::ct_model_dir() + " --capture " + cap + " --out " + out +
+                                   " --no-report --depth-mode 848");
+  EXPECT_EQ(wrong.exit_code, 2) << wrong.err;
 }
 
 }  // namespace

@@ -29,7 +29,9 @@ double measured_scale(const Capture& c) {
   EXPECT_GT(e.windows, 50);
   std::printf("  correlation %.2f px (assumed %.2f), white share %.2f, absorbed %.3f\n", e.correlation_sigma_px,
               e.assumed_correlation_sigma_px, e.white_share, e.absorbed);
-  return e.coefficient / NoiseModel{}.datasheet_coefficient();
+  NoiseModel datasheet;  // at the capture's depth mode (848x480 nearer than 1280x720's Min-Z)
+  if (c.depth_focal_px > 0) datasheet.focal_px = c.depth_focal_px;
+  return e.coefficient / datasheet.datasheet_coefficient();
 }
 
 TEST(DepthNoise, FlatTargetGivesTheSimulatedSigma) {
@@ -39,6 +41,7 @@ TEST(DepthNoise, FlatTargetGivesTheSimulatedSigma) {
     // the 1 mm-unit noise away (no dither from the surface), unlike any face.
     o.depth_scale = 0.0001;
     o.distance_mm = distance;
+    choose_user_depth_mode(o);
     o.seed = 4101;
     for (const double k : {1.0, 2.0}) {
       o.noise = k;
@@ -64,6 +67,7 @@ TEST(DepthNoise, FaceCapturesGiveTheSimulatedSigmaWithinTwentyPercent) {
       o.pitch_deg = c.pitch;
       o.roll_deg = c.roll;
       o.distance_mm = c.distance;
+      choose_user_depth_mode(o);
       o.noise = k;
       o.seed = ++seed;
       o.tube = o.tape = o.eye_pads = c.occluded;

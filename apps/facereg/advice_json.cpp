@@ -19,12 +19,18 @@ nlohmann::json advice_json(const CaptureAdvice& a) {
       {"nearest_face_depth_mm", a.nearest_mm},
       {"nearest_set_by", a.nearest_by_frame ? "colour_frame" : "sensor"},
       {"frames_fused", a.frames},
+      {"face_relief_mm", a.relief_mm},  // the face's median depth minus its nearest point's
       {"note",
        "predicted from this capture's own measured noise, predicted spread and misfit factor (docs/verdict.md, \"Advice\"): the "
        "spread `precision` tests at other distances of the camera along its axis (the sensor noise ~ z^2, the independent noise "
        "patches on the face ~ 1 / z^2: ~ z^3, the misfit's share held), limit_face_depth_mm where it reaches limit_mm, "
        "advised_face_depth_mm where it reaches aimed_mm (not nearer than nearest_face_depth_mm: the D415's range or the "
        "face leaving the colour frame). A prediction, not a promise: the re-capture is judged afresh"}};
+  if (a.depth_mode_known) {  // the capture said its depth mode: the advised one, and its Min-Z under the face's relief
+    j["depth_mode"] = std::to_string(a.depth_mode.width) + "x" + std::to_string(a.depth_mode.height);
+    j["depth_mode_changed"] = a.depth_mode_changed;
+    j["depth_min_z_mm"] = a.min_z_mm;
+  }
   if (a.static_share >= 0) {
     j["static_noise_share"] = a.static_share;  // of one frame's noise variance, repeated from frame to frame (measured fusion)
     j["frames_needed"] = a.frames_needed;      // 0: no burst up to max_frames reaches aimed_mm at this distance

@@ -2,6 +2,7 @@
 // Slicer files when ok, navigation_outputs.cpp; --igtl sends the result).
 // Exit 0 ok, 3 refused (status "failed", no transform), 2 unusable input.
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <future>
 #include <nlohmann/json.hpp>
@@ -9,6 +10,7 @@
 
 #include "advice_json.hpp"
 #include "commands.hpp"
+#include "facereg/capture/depth_mode.hpp"
 #include "facereg/core/error.hpp"
 #include "facereg/core/output_file.hpp"
 #include "facereg/core/rigid_json.hpp"
@@ -34,7 +36,23 @@ struct RegisterArgs {
   int frames = 0;            // --frames N: exactly N; neither: the leading still frames (load_still_capture)
   NavigationArgs nav;
   bool no_report = false;
+  std::string depth_mode;  // --depth-mode WxH: the mode a folder without "depth_focal_px" was recorded in
 };
+
+// The capture's depth mode (Capture::depth_focal_px: its noise, correlation and Min-Z) from
+// --depth-mode when the capture does not say it; one that says another is refused, not overridden.
+void apply_depth_mode(const RegisterArgs& a, LoadedCapture& loaded) {
+  if (a.depth_mode.empty()) return;
+  DepthMode mode;
+  if (!parse_depth_mode(a.depth_mode.c_str(), mode)) throw InputError("--depth-mode: expected WxH, e.g. 848x480");
+  const double focal = depth_mode_focal_px(mode);
+  for (Capture* c : {&loaded.capture, &loaded.single}) {
+    if (c->depth_focal_px > 0 && std::abs(c->depth_focal_px - focal) > 0.5)
+      throw InputError("--depth-mode " + a.depth_mode + ": the capture says its depth was recorded at focal " +
+                       std::to_string(c->depth_focal_px) + " px, not " + std::to_string(focal));
+    c->depth_focal_px = focal;
+  }
+}
 
 nlohmann::json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
@@ -194,8 +212,9 @@ int run_register(const RegisterArgs& a) {
   auto t = Clock::now();
   // --frames N fuses the first N frames; --frame N reads that one (folder or .bag alike); neither:
   // the recording's leading still frames, up to kDefaultStillFrames (a moved head is not fused).
-  const LoadedCapture loaded =
+  LoadedCapture loaded =
       a.frame_given || a.frames > 0 ? load_capture(a.capture, a.frames > 0 ? 0 : a.frame, a.frames) : load_still_capture(a.capture);
+  apply_depth_mode(a, loaded);
   const Capture& cap = loaded.capture;
   const int n = loaded.frames_fused;
   const double capture_s = since(t);
@@ -298,6 +317,9 @@ void add_register(CLI::App& app, Runner& run) {
                                      std::to_string(kDefaultStillFrames))
                      ->check(kFrameCount);
   frame->excludes(frames);
+  cmd->add_option("--depth-mode", args->depth_mode,
+                  std::string("The depth mode the capture was recorded in, when it does not say (a .bag and a simulated folder do): ") +
+                      kDepthModeHelp + ". Its Min-Z floors the advised distance; unknown: 400 mm");
   add_navigation_options(*cmd, args->nav);
   cmd->add_flag("--no-report", args->no_report, "Skip report.html (the HTML page of the result, see facereg report)");
   cmd->callback([&run, args, frame] {

@@ -334,7 +334,9 @@ DepthNoiseEstimate estimate_depth_noise(const Capture& cap, const DepthNoiseOpti
   const double unit = cap.depth_scale * 1000.0;
   // The assumed width sizes the windows (the face's relief, not the noise, sets how large they can
   // be: docs/verdict.md); the measured one corrects for what they absorb.
-  const double corr_sigma = est.assumed_correlation_sigma_px = o.matching_window_px / 2.355 * cam.fx / o.depth_focal_px;
+  // The window is fixed in the depth mode's pixels: the capture's own mode when it says it.
+  const double depth_focal = cap.depth_focal_px > 0 ? cap.depth_focal_px : o.depth_focal_px;
+  const double corr_sigma = est.assumed_correlation_sigma_px = o.matching_window_px / 2.355 * cam.fx / depth_focal;
   const int half = std::max(3, static_cast<int>(std::ceil(o.window_sigmas * corr_sigma)));
   const int side = 2 * half + 1;
   const double quantisation = (1 - static_cast<double>(kTerms) / (side * side)) * unit * unit / 12.0;

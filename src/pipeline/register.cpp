@@ -221,7 +221,7 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
   const Verdict v = decide(reg.evidence, o.verdict);
   reg.advice = CaptureAdvice{};
   if (reg.fine.converged) {
-    FaceInFrame in_frame = face_in_frame(face, cap.camera);
+    FaceInFrame in_frame = face_in_frame(face, cap.camera, cap.depth_focal_px);
     const double per_patch = kept_points_per_patch(reg.evidence, o.verdict, PatchUse::kPoseSpread);
     in_frame.distance_exponent = spread_distance_exponent(model.target, face, reg.fine, reg.noise, per_patch, model.probes);
     reg.advice = advise_capture(reg.evidence, reg.noise, o.verdict, in_frame, o.advice);
@@ -294,6 +294,7 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
   const auto t0 = Clock::now();
   Registration reg;
   reg.noise.depth_unit_mm = cap.depth_scale * 1000.0;
+  if (cap.depth_focal_px > 0) reg.noise.focal_px = cap.depth_focal_px;  // the recorded depth mode's: sigma ~ z^2 / f
   reg.noise.frames = std::max(1, o.frames);
   if (reg.noise.frames > 1) reg.noise.frame_depth_unit_mm = o.frame_depth_unit_mm;
   reg.noise.model_sigma_mm = model.model_sigma_mm;

@@ -3,11 +3,13 @@
 #include "facereg/verdict/advice.hpp"
 
 #include "../core/fixed_text.hpp"
+#include "facereg/core/select.hpp"
 #include "facereg/verdict/stability.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 namespace facereg {
 
@@ -44,9 +46,15 @@ PointNoise point_noise(const NoiseModel& noise, double z_mm, double depth_ratio,
 
 }  // namespace
 
-FaceInFrame face_in_frame(const std::vector<Vec3>& points, const PinholeCamera& camera) {
+FaceInFrame face_in_frame(const std::vector<Vec3>& points, const PinholeCamera& camera, double depth_focal_px) {
   FaceInFrame f;
   f.camera = camera;
+  f.depth_focal_px = depth_focal_px;
+  std::vector<double> z;
+  z.reserve(points.size());
+  for (const Vec3& p : points)
+    if (p.z() > 0) z.push_back(p.z());
+  if (!z.empty()) f.relief_mm = median(z) - *std::min_element(z.begin(), z.end());
   f.u_min = f.v_min = std::numeric_limits<double>::infinity();
   f.u_max = f.v_max = -std::numeric_limits<double>::infinity();
   for (const Vec3& p : points) {
@@ -78,7 +86,7 @@ double spread_distance_exponent(const FineTarget& target, const std::vector<Vec3
 }
 
 double predict_precision_spread_mm(const Evidence& e, const NoiseModel& noise, const VerdictThresholds& t, double depth_mm, int frames,
-                                   const AdviceOptions& options, double distance_exponent) {
+                                   const AdviceOptions& options, double distance_exponent, double depth_focal_px) {
   const double z = e.median_depth_mm;
   if (!(e.predicted_spread_mm > 0) || !std::isfinite(e.predicted_spread_mm) || !(z > 0) || e.face_points == 0 || !(depth_mm > 0))
     return std::numeric_limits<double>::infinity();
@@ -95,15 +103,17 @@ double predict_precision_spread_mm(const Evidence& e, const NoiseModel& noise, c
     other.frames = n;
     white_mm = other.white_quantisation_mm();
   }
+  // Another depth mode: the stereo noise ~ 1 / f, the window's colour pixels ~ 1 / f^2.
+  const double mode = depth_focal_px > 0 ? noise.focal_px / depth_focal_px : 1.0;
   const double fusion = noise.fusion_factor();
   const PointNoise here = point_noise(noise, z, 1.0, fusion, noise.white_quantisation_mm());
-  const PointNoise there = point_noise(noise, z, k, fusion * fusion_ratio, white_mm);
+  const PointNoise there = point_noise(noise, z, k, fusion * fusion_ratio * mode, white_mm);
   // Patches and points: a patch is fixed in pixels and the face covers 1 / k^2 of its pixels at k x
   // the depth; the kept points are at most as many as now (the crop's cap; fewer are the strict side).
   const double per_patch = kept_points_per_patch(e, t, PatchUse::kPoseSpread);
   const double kept = static_cast<double>(e.face_points);
   const double pixels = kept * std::max(1.0, e.pixels_per_point);
-  const double patch_px = per_patch * std::max(1.0, e.pixels_per_point);
+  const double patch_px = per_patch * std::max(1.0, e.pixels_per_point) * mode * mode;
   const double pixels_there = pixels / (k * k);
   const double kept_there = std::min(kept, pixels_there);
   const double per_patch_there = patch_px / std::max(1.0, pixels_there / kept_there);
@@ -113,8 +123,8 @@ double predict_precision_spread_mm(const Evidence& e, const NoiseModel& noise, c
   // counts every point's sigma as a head-on one's).
   double noise_ratio = std::sqrt(v_there / v_here);
   if (distance_exponent > 0) {
-    const PointNoise fused = point_noise(noise, z, 1.0, fusion * fusion_ratio, white_mm);
-    const double v_frames = (fused.correlated2 * std::max(1.0, per_patch) + fused.white2) / kept;
+    const PointNoise fused = point_noise(noise, z, 1.0, fusion * fusion_ratio * mode, white_mm);
+    const double v_frames = (fused.correlated2 * std::max(1.0, per_patch * mode * mode) + fused.white2) / kept;
     noise_ratio = std::sqrt(v_frames / v_here) * std::pow(k, distance_exponent);
   }
   const double predicted_there = e.predicted_spread_mm * noise_ratio;
@@ -157,27 +167,60 @@ CaptureAdvice advise_capture(const Evidence& e, const NoiseModel& noise, const V
     fit_ratio = std::max({need(c.cx - frame.u_min, c.cx - mu), need(frame.u_max - c.cx, c.width - mu - c.cx),
                           need(c.cy - frame.v_min, c.cy - mv), need(frame.v_max - c.cy, c.height - mv - c.cy)});
   }
-  a.nearest_mm = std::max(o.min_face_depth_mm, fit_ratio * z);
-  a.nearest_by_frame = fit_ratio * z > o.min_face_depth_mm;
-  const double farthest = std::max(a.nearest_mm, o.max_face_depth_mm);
-
-  // The spread grows with the depth: the depth where it reaches `level`, within [nearest, farthest].
-  auto spread_at = [&](double depth) { return predict_precision_spread_mm(e, noise, t, depth, 0, o, frame.distance_exponent); };
-  auto depth_reaching = [&](double level) {
-    if (spread_at(a.nearest_mm) >= level) return a.nearest_mm;
-    if (spread_at(farthest) <= level) return farthest;
-    double lo = a.nearest_mm, hi = farthest;
-    for (int i = 0; i < 40; ++i) {
-      const double mid = 0.5 * (lo + hi);
-      (spread_at(mid) <= level ? lo : hi) = mid;
-    }
-    return lo;
-  };
-  a.limit_depth_mm = depth_reaching(a.limit_mm);
+  a.relief_mm = frame.relief_mm;
   a.aimed_mm = o.margin * a.limit_mm;
-  a.advised_depth_mm = std::max(a.nearest_mm, 10.0 * std::floor(depth_reaching(a.aimed_mm) / 10.0));
-  a.predicted_at_advised_mm = spread_at(a.advised_depth_mm);
-  a.passes_at_advised = a.predicted_at_advised_mm <= a.limit_mm;
+  // The distance advised in one depth mode (focal 0: the capture's, mode unknown): the nearest is
+  // the verdict's band, the mode's Min-Z under the face's relief, or the frame's.
+  auto advise_in = [&](double focal) {
+    CaptureAdvice m = a;
+    const double sensor =
+        focal > 0 ? std::max(o.min_face_depth_mm, depth_min_z_mm(focal) + frame.relief_mm + o.min_z_margin_mm) : o.min_face_depth_mm;
+    m.min_z_mm = focal > 0 ? depth_min_z_mm(focal) : 0.0;
+    m.nearest_mm = std::max(sensor, fit_ratio * z);
+    m.nearest_by_frame = fit_ratio * z > sensor;
+    const double farthest = std::max(m.nearest_mm, o.max_face_depth_mm);
+    // The spread grows with the depth: the depth where it reaches `level`, within [nearest, farthest].
+    auto spread_at = [&](double depth) { return predict_precision_spread_mm(e, noise, t, depth, 0, o, frame.distance_exponent, focal); };
+    auto depth_reaching = [&](double level) {
+      if (spread_at(m.nearest_mm) >= level) return m.nearest_mm;
+      if (spread_at(farthest) <= level) return farthest;
+      double lo = m.nearest_mm, hi = farthest;
+      for (int i = 0; i < 40; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (spread_at(mid) <= level ? lo : hi) = mid;
+      }
+      return lo;
+    };
+    m.limit_depth_mm = depth_reaching(a.limit_mm);
+    m.advised_depth_mm = std::max(m.nearest_mm, 10.0 * std::floor(depth_reaching(a.aimed_mm) / 10.0));
+    m.predicted_at_advised_mm = spread_at(m.advised_depth_mm);
+    m.passes_at_advised = m.predicted_at_advised_mm <= a.limit_mm;
+    return m;
+  };
+  if (!(frame.depth_focal_px > 0)) {
+    a = advise_in(0);
+  } else {
+    // Each mode at its own nearest: the one that reaches the aim (else passes, else predicts the
+    // least); the capture's own first, so a tie keeps it.
+    std::vector<DepthMode> modes = o.depth_modes;
+    std::stable_sort(modes.begin(), modes.end(), [&](const DepthMode& x, const DepthMode& y) {
+      return std::abs(depth_mode_focal_px(x) - frame.depth_focal_px) < std::abs(depth_mode_focal_px(y) - frame.depth_focal_px);
+    });
+    bool first = true;
+    for (const DepthMode& mode : modes) {
+      const double focal = depth_mode_focal_px(mode);
+      const bool own = std::abs(focal - frame.depth_focal_px) < 0.5;
+      CaptureAdvice m = advise_in(own ? frame.depth_focal_px : focal);
+      m.depth_mode_known = true;
+      m.depth_mode = mode;
+      m.depth_mode_changed = !own;
+      auto rank = [&](const CaptureAdvice& x) {
+        return std::tuple(x.predicted_at_advised_mm <= x.aimed_mm + 1e-9, x.passes_at_advised, -x.predicted_at_advised_mm);
+      };
+      if (first || rank(m) > rank(a)) a = m;
+      first = false;
+    }
+  }
 
   a.max_frames = std::max(o.max_frames, a.frames);
   if (a.static_share >= 0) {
@@ -209,15 +252,26 @@ bool advice_applies(const Evidence& e, const VerdictThresholds& t, const AdviceO
 std::string advice_sentence(const CaptureAdvice& a) {
   if (!a.computed) return "";
   std::string s = "predicted from this capture's own noise and misfit: ";
+  // A coarser depth mode sees nearer: the re-capture must record in it, or the nose gets no depth.
+  const std::string mode = a.depth_mode_changed ? " with the depth recorded at " + std::to_string(a.depth_mode.width) + "x" +
+                                                      std::to_string(a.depth_mode.height) + " (its Min-Z " + fmt(a.min_z_mm, 0) + " mm)"
+                                                : "";
   if (a.passes_at_advised && a.advised_depth_mm < a.face_depth_mm)
-    s += "the camera at <= " + fmt(a.advised_depth_mm, 0) + " mm from the face (now " + fmt(a.face_depth_mm, 0) +
-         " mm) would be expected to pass (" + fmt(a.predicted_at_advised_mm, 2) + " mm there)";
+    s += "the camera at <= " + fmt(a.advised_depth_mm, 0) + " mm from the face (now " + fmt(a.face_depth_mm, 0) + " mm)" + mode +
+         " would be expected to pass (" + fmt(a.predicted_at_advised_mm, 2) + " mm there)";
+  else if (a.passes_at_advised && !mode.empty())
+    s += "the camera at " + fmt(a.advised_depth_mm, 0) + " mm from the face (now " + fmt(a.face_depth_mm, 0) + " mm)" + mode +
+         " would be expected to pass (" + fmt(a.predicted_at_advised_mm, 2) + " mm there)";
   else if (a.passes_at_advised)
     s += "the capture would pass up to " + fmt(a.limit_depth_mm, 0) + " mm from the face (now " + fmt(a.face_depth_mm, 0) + " mm)";
   else
     s += "even at " + fmt(a.advised_depth_mm, 0) + " mm from the face (now " + fmt(a.face_depth_mm, 0) + " mm; the nearest " +
-         (a.nearest_by_frame ? "at which the face stays in the colour frame" : "advised for the D415") + ") it would be " +
-         fmt(a.predicted_at_advised_mm, 2) + " mm: this pose does not hold the information at this noise; turn the face more head-on";
+         (a.nearest_by_frame   ? "at which the face stays in the colour frame"
+          : a.depth_mode_known ? "at which the face's nearest point stays beyond the " + std::to_string(a.depth_mode.width) + "x" +
+                                     std::to_string(a.depth_mode.height) + " depth mode's Min-Z (" + fmt(a.min_z_mm, 0) + " mm)"
+                               : std::string("advised for the D415")) +
+         ") it would be " + fmt(a.predicted_at_advised_mm, 2) +
+         " mm: this pose does not hold the information at this noise; turn the face more head-on";
   if (a.passes_at_advised && a.nearest_by_frame && a.advised_depth_mm <= a.nearest_mm)
     s += ", the nearest at which the face stays in the colour frame";
   if (a.static_share >= 0) {

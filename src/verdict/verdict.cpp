@@ -155,6 +155,7 @@ Evidence gather_evidence(const FineTarget& target, const FaceRegion& ct_region, 
   e.fine_converged = fine.converged;
   e.fine_convergence = fine.convergence;
   e.focal_px = camera.fx;
+  e.depth_focal_px = noise.focal_px;
   if (cam_pts.empty()) return e;
 
   std::vector<double> z;
@@ -247,8 +248,9 @@ Evidence gather_evidence(const FineTarget& target, const FaceRegion& ct_region, 
   return e;
 }
 
-double noise_patch_px(const VerdictThresholds& t, double fx_px, PatchUse use) {
-  const double scale = fx_px > 0 ? fx_px / t.correlation_fx_px : 1.0;
+double noise_patch_px(const VerdictThresholds& t, double fx_px, PatchUse use, double depth_focal_px) {
+  const double scale =
+      (fx_px > 0 ? fx_px / t.correlation_fx_px : 1.0) * (depth_focal_px > 0 ? t.correlation_depth_focal_px / depth_focal_px : 1.0);
   return (use == PatchUse::kPoseSpread ? t.pose_correlation_px : t.correlation_px) * scale * scale;
 }
 
@@ -257,7 +259,7 @@ double stricter_patch(double calibrated_patch, double measured_scale, PatchUse u
 }
 
 double kept_points_per_patch(const Evidence& e, const VerdictThresholds& t, PatchUse use) {
-  return stricter_patch(noise_patch_px(t, e.focal_px, use), e.noise_patch_scale, use) / std::max(1.0, e.pixels_per_point);
+  return stricter_patch(noise_patch_px(t, e.focal_px, use, e.depth_focal_px), e.noise_patch_scale, use) / std::max(1.0, e.pixels_per_point);
 }
 
 Verdict decide(Evidence& e, const VerdictThresholds& t) {

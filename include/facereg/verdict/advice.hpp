@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "facereg/capture/depth_mode.hpp"
 #include "facereg/verdict/verdict.hpp"
 
 namespace facereg {
@@ -20,10 +21,18 @@ struct FaceInFrame {
   PinholeCamera camera;
   /// spread_distance_exponent of the fit; 0 = the equal-weight law's own scaling.
   double distance_exponent = 0;
+  /// The face's relief toward the camera: its median depth minus its nearest point's (the nose tip
+  /// when frontal, 40-60 mm). A re-capture moves every depth alike, so the nearest lies this much
+  /// nearer than the advised median: what must stay beyond the depth mode's Min-Z.
+  double relief_mm = 0;
+  /// The depth imagers' focal length in the capture's depth mode (Capture::depth_focal_px); 0 = not
+  /// known: the advice keeps AdviceOptions::min_face_depth_mm and advises no mode.
+  double depth_focal_px = 0;
 };
 
-/// The face's points projected into `camera` (the capture's colour camera).
-FaceInFrame face_in_frame(const std::vector<Vec3>& camera_face_points, const PinholeCamera& camera);
+/// The face's points projected into `camera` (the capture's colour camera), their relief, and the
+/// capture's depth mode (its depth imagers' focal length, 0 = not known).
+FaceInFrame face_in_frame(const std::vector<Vec3>& camera_face_points, const PinholeCamera& camera, double depth_focal_px = 0);
 
 /// How the fit's own noise-predicted spread (predicted_pose_covariance, every point's sigma from
 /// NoiseModel::point_sigma_mm with its incidence) scales with the camera's distance: p in
@@ -47,6 +56,15 @@ struct AdviceOptions {
   /// 848 x 480 (~450 mm at 1280 x 720) and the nose lies 40-60 mm nearer than the face's median; the
   /// verdict's thresholds were measured from 400 mm on (the envelope's nearest skin 400-700 mm).
   double min_face_depth_mm = 400;
+  /// Where the capture's depth mode is known (FaceInFrame::depth_focal_px), the nearest advised is
+  /// also the mode's Min-Z (depth_mode.hpp) + the face's relief + this margin: nearer, the nose gets
+  /// no depth. 10 mm: the depth noise is < 0.3 mm there, the rest is the user's placement.
+  double min_z_margin_mm = 10;
+  /// The D415 depth modes the advice may choose among when the capture's is known (the capture's own
+  /// is preferred on a tie): a coarser mode sees nearer (Min-Z ~ f) at noise ~ 1 / f per point and
+  /// noise patches ~ 1 / f^2 the face's, so its spread at one depth is (f / f_mode)^2 x
+  /// (predict_precision_spread_mm); 848 x 480 at 400 mm holds what 1280 x 720 does at ~525 mm.
+  std::vector<DepthMode> depth_modes = {DepthMode{1280, 720}, DepthMode{848, 480}};
   /// The farthest reported (where a passing capture's spread would reach the limit): the verdict
   /// was calibrated up to ~800 mm.
   double max_face_depth_mm = 800;
@@ -89,8 +107,15 @@ struct CaptureAdvice {
   double predicted_at_advised_mm = 0;
   double distance_exponent = 0;  ///< FaceInFrame::distance_exponent the prediction used (0: the law's own)
   bool passes_at_advised = false;
-  double nearest_mm = 0;          ///< the nearest face depth advised: min_face_depth_mm, or where the face still fits the frame
+  double nearest_mm = 0;          ///< the nearest face depth advised: min_face_depth_mm, Min-Z's, or where the face still fits the frame
   bool nearest_by_frame = false;  ///< nearest_mm is the frame's, not the sensor's
+  /// The depth mode advised (depth_mode_known: the capture's mode was known); the re-capture records in
+  /// it. min_z_mm: its Min-Z; depth_mode_changed: not the capture's own.
+  bool depth_mode_known = false;
+  DepthMode depth_mode;
+  double min_z_mm = 0;
+  bool depth_mode_changed = false;
+  double relief_mm = 0;  ///< FaceInFrame::relief_mm
   /// Fused frames: the share of one frame's noise variance the sensor repeats from frame to frame,
   /// read off the measured fusion factor f of n frames (f^2 = s + (1 - s) / n); -1 when not measured
   /// (one frame, or the fusion not measured).
@@ -116,8 +141,12 @@ struct CaptureAdvice {
 /// own size at any distance); whatever else precision_spread_mm holds beyond predicted x misfit
 /// factor is held. Checked against the fit's full covariance re-weighed at another distance and
 /// against re-captures there (tests/test_advice.cpp, facereg_envelope_study --retry-advised).
+/// `depth_focal_px` (0 = the capture's own, noise.focal_px): recorded in a depth mode of that focal
+/// instead, the stereo noise x r per point and the noise patch x r^2 in colour pixels, r =
+/// noise.focal_px / depth_focal_px (the matching window is fixed in the mode's pixels).
 double predict_precision_spread_mm(const Evidence& evidence, const NoiseModel& noise, const VerdictThresholds& thresholds, double depth_mm,
-                                   int frames = 0, const AdviceOptions& options = {}, double distance_exponent = 0);
+                                   int frames = 0, const AdviceOptions& options = {}, double distance_exponent = 0,
+                                   double depth_focal_px = 0);
 
 /// The advice for a capture `evidence` judges (decide() filled it), at any verdict.
 CaptureAdvice advise_capture(const Evidence& evidence, const NoiseModel& noise, const VerdictThresholds& thresholds,

@@ -127,6 +127,9 @@ struct Evidence {
   /// The colour focal length of the capture (gather_evidence: the camera's fx): the noise patch in
   /// colour pixels grows as fx^2 (noise_patch_px); 0 = the calibration's.
   double focal_px = 0;
+  /// The depth imagers' focal length in the capture's depth mode (gather_evidence: the noise
+  /// model's): the same window spans (1004.7 / it)^2 the colour pixels (noise_patch_px).
+  double depth_focal_px = 0;
   /// The noise patch's area against the one the thresholds assume at this focal length: (measured /
   /// assumed correlation width)^2 (DepthNoiseEstimate), 1 when not measured. A 4 px stereo window
   /// correlates the noise over 1/3 the area of the 7 px one every threshold was calibrated at, so
@@ -221,6 +224,10 @@ struct VerdictThresholds {
   /// 615-617). The stereo window is fixed in the depth imagers' pixels, so in colour pixels its
   /// area grows as fx^2: 2.25 x at 1280x720 (noise_patch_px).
   double correlation_fx_px = 616.185;
+  /// The depth imagers' focal length those patches hold at: the native 1280x720 mode (1004.7 px)
+  /// every threshold was calibrated in. The window is fixed in the depth mode's pixels, so a
+  /// coarser mode's spans more colour pixels: (1004.7 / f_depth)^2 the area, 2.28 x at 848x480.
+  double correlation_depth_focal_px = 1004.7;
   size_t min_cell_points = 40;  ///< a cell counts from this many face pixels (kept points x Evidence::pixels_per_point)
   int max_biased_cells = 0;
   /// Many cells each a little off (a deformed or different face the rigid fit spreads its misfit
@@ -352,10 +359,12 @@ enum class PatchUse {
 };
 
 /// Colour pixels sharing one noise-correlation patch in a capture of colour focal length fx_px:
-/// correlation_px (kMisfit) or pose_correlation_px (kPoseSpread) x (fx_px / correlation_fx_px)^2.
-/// Without the scale a 1280x720 capture counted 2.25 x the independent patches it has, and its
-/// predicted spread read 1.5 x too small (docs/benchmarks.md, "Variations the envelope never drew").
-double noise_patch_px(const VerdictThresholds& thresholds, double fx_px, PatchUse use = PatchUse::kMisfit);
+/// correlation_px (kMisfit) or pose_correlation_px (kPoseSpread) x (fx_px / correlation_fx_px)^2,
+/// x (correlation_depth_focal_px / depth_focal_px)^2 for a depth mode of that focal (0 = the
+/// calibration's). Without the scale a 1280x720 capture counted 2.25 x the independent patches it
+/// has, and its predicted spread read 1.5 x too small (docs/benchmarks.md, "Variations the envelope
+/// never drew"); an 848x480 depth mode's would count 2.28 x (docs/benchmarks.md, "Depth modes and Min-Z").
+double noise_patch_px(const VerdictThresholds& thresholds, double fx_px, PatchUse use = PatchUse::kMisfit, double depth_focal_px = 0);
 
 /// `calibrated_patch` x max(1, measured_scale) for kPoseSpread, x min(1, measured_scale) for kMisfit.
 double stricter_patch(double calibrated_patch, double measured_scale, PatchUse use);
