@@ -9,7 +9,7 @@
 //   build/bin/facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..]
 //                                    [--diagnose] [--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X]
 //                                    [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points N] [--skin-error] [--retry-advised [N]]
-//                                    [--advice-margin X] [--mendable RULES] [CT] > envelope.md
+//                                    [--advice-margin X] [--mendable RULES] [--depth-mode auto|WxH] [--no-min-z] [CT] > envelope.md
 //
 // --frames F registers each capture from F frames of the still head fused (register_frames; the
 // time per capture then includes the fusing); --static-share the share of the depth noise variance
@@ -52,6 +52,13 @@
 // AdviceOptions::margin, --mendable the rules besides `precision` it speaks for (comma-separated,
 // "-" none: --advice-margin 0.9 --mendable - is main 50f2a75's protocol).
 //
+// --depth-mode: the D415 depth mode each capture records in (SimulateOptions::depth_mode; its
+// focal length sets the noise, its correlation's width and Min-Z, docs/simulator.md). auto (the
+// default) as a user would choose: the native 1280x720 where the nearest skin lies at least
+// 10 mm beyond its Min-Z (choose_user_depth_mode) (439 mm), else 848x480 (Min-Z 291 mm, 1.51 x the noise); WxH: that
+// mode for every capture. A re-capture records in the mode its advice says (CaptureAdvice::depth_mode).
+// --no-min-z: depth at any range, the 1280x720 envelope before session 13 (the mode 1280x720).
+//
 // CT: the head (default the sample CT); any volume `register --ct` takes, e.g. the T1 MRI of
 // ../shared/data/mri, is simulated from its own skin and registered against its own model with its
 // own model sigma (study_head.hpp; docs/heads.md, "The whole envelope on the T1").
@@ -70,6 +77,7 @@
 #include <vector>
 
 #include "facereg/capture/capture.hpp"
+#include "facereg/capture/depth_mode.hpp"
 #include "facereg/core/error.hpp"
 #include "facereg/core/select.hpp"
 #include "facereg/pipeline/register.hpp"
@@ -102,12 +110,23 @@ struct Args {
   std::vector<int> only;
   std::string save;
   std::string ct = study::sample_ct_path();
+  bool auto_mode = true;  // --depth-mode auto; else `mode` for every capture
+  DepthMode mode;
+  bool min_z = true;
 };
+
+void choose_depth_mode(const Args& a, SimulateOptions& so) {
+  so.clip_min_z = a.min_z;
+  so.depth_mode = a.mode;
+  if (a.auto_mode && a.min_z) choose_user_depth_mode(so);
+}
+
+std::string mode_text(const DepthMode& m) { return std::to_string(m.width) + "x" + std::to_string(m.height); }
 
 const char* const kUsage =
     "usage: facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..] [--diagnose] "
     "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points "
-    "N] [--skin-error] [--retry-advised [N]] [--advice-margin X] [--mendable RULES] [CT]";
+    "N] [--skin-error] [--retry-advised [N]] [--advice-margin X] [--mendable RULES] [--depth-mode auto|WxH] [--no-min-z] [CT]";
 
 Args parse(int argc, char** argv, RegisterOptions& options) {
   Args a;
@@ -136,7 +155,15 @@ Args parse(int argc, char** argv, RegisterOptions& options) {
       options.advice.mendable_rules = study::parse_name_list(argv[++i]);
     else if (s == "--max-face-points" && i + 1 < argc)
       a.max_face_points = static_cast<size_t>(std::max(1000L, std::atol(argv[++i])));
-    else if (s == "--save" && i + 1 < argc)
+    else if (s == "--depth-mode" && i + 1 < argc) {
+      const std::string m = argv[++i];
+      a.auto_mode = m == "auto";
+      if (!a.auto_mode && !parse_depth_mode(m.c_str(), a.mode))
+        throw InputError(std::string("--depth-mode: auto or WxH: ") + kDepthModeHelp);
+    } else if (s == "--no-min-z") {
+      a.min_z = false;
+      a.auto_mode = false;  // 1280x720 unless --depth-mode says another
+    } else if (s == "--save" && i + 1 < argc)
       a.save = argv[++i];
     else if (s == "--only" && i + 1 < argc)
       a.only = study::parse_index_list(argv[++i]);
@@ -220,6 +247,7 @@ int run(int argc, char** argv) {
       "error (mm) |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   Group all, by[study::kOccluderLevels][2];
+  std::map<std::string, Group> by_mode;  // the first captures, by the depth mode they recorded in
   Retries retries[kMaxRetries];
   std::map<std::string, AdvisedByRule> advised_by_rule;
   int good_within[kMaxRetries + 2] = {};  // registered with max TRE < 1.5 mm within k captures
@@ -234,6 +262,7 @@ int run(int argc, char** argv) {
     so.frames = args.frames;
     so.static_noise_share = args.static_share;
     if (args.skin_error) draw_skin_error(so);
+    choose_depth_mode(args, so);
     if (!args.only.empty() && std::find(args.only.begin(), args.only.end(), i) == args.only.end()) continue;
     Simulation sim;
     try {
@@ -254,7 +283,7 @@ int run(int argc, char** argv) {
     const bool has_fine = scored.has_fine;
     const TreStats& t = scored.tre;
     seconds.push_back(scored.seconds);
-    for (Group* g : {&all, &by[level][noise]}) {
+    for (Group* g : {&all, &by[level][noise], &by_mode[mode_text(so.depth_mode) + (so.clip_min_z ? "" : " without Min-Z")]}) {
       ++g->captures;
       g->registered += r.ok;
       g->good += r.ok && t.max_mm < 1.5;
@@ -327,6 +356,7 @@ int run(int argc, char** argv) {
       const size_t face_points_was = before.evidence.face_points;
       Retries& tally = retries[attempt];
       again.distance_mm += a.advised_depth_mm - was_mm;
+      if (a.depth_mode_known) again.depth_mode = a.depth_mode;  // the advice's mode: where the re-capture's nose keeps its depth
       again.seed = so.seed + static_cast<uint64_t>(attempt + 1) * kRetrySeed;
       ++tally.tried;
       tally.expected += a.passes_at_advised;
@@ -355,12 +385,12 @@ int run(int argc, char** argv) {
       std::printf(
           "|   | retry %s: advised face depth %.0f mm (was %.0f; nearest %.0f by %s), distance %.0f mm, expected to pass %d, predicted "
           "%.3f mm; re-capture: %s, face depth %.0f mm, precision %.3f mm, max TRE %s mm, frames %d, points %zu (were %zu), overlap %.2f "
-          "(was %.2f) |\n",
+          "(was %.2f), depth mode %s (was %s) |\n",
           label.c_str(), a.advised_depth_mm, was_mm, a.nearest_mm, a.nearest_by_frame ? "frame" : "sensor", again.distance_mm,
           a.passes_at_advised ? 1 : 0, a.predicted_at_advised_mm, r2.ok ? "ok" : ("refused (" + again_scored.outcome() + ")").c_str(),
           r2.evidence.median_depth_mm, r2.evidence.precision_spread_mm,
           again_scored.has_fine ? std::to_string(again_scored.tre.max_mm).c_str() : "-", r2.noise.frames, r2.evidence.face_points,
-          face_points_was, r2.evidence.overlap, overlap_was);
+          face_points_was, r2.evidence.overlap, overlap_was, mode_text(again.depth_mode).c_str(), mode_text(so.depth_mode).c_str());
       if (args.diagnose && !r2.ok) std::printf("|   | retry %s why: %s |\n", label.c_str(), r2.reason.c_str());
       if (good2) {
         good_within[attempt + 2] += 1;
@@ -388,6 +418,11 @@ int run(int argc, char** argv) {
                       : "the CT's exact skin",
       all.captures, out_of_view, all.registered, all.good, pct, all.wrong_accepted, median(seconds), quantile(seconds, 0.9),
       seconds.empty() ? 0.0 : *std::max_element(seconds.begin(), seconds.end()));
+  std::string modes;
+  for (const auto& [m, g] : by_mode)
+    modes += (modes.empty() ? "" : "; ") + m + ": " + std::to_string(g.captures) + " captures, registered " + std::to_string(g.registered) +
+             ", < 1.5 mm " + std::to_string(g.good) + ", accepted >= 2 mm " + std::to_string(g.wrong_accepted);
+  std::printf("Depth modes (--depth-mode %s): %s.\n", args.auto_mode ? "auto" : mode_text(args.mode).c_str(), modes.c_str());
   if (args.still) std::printf("Stillness check (--still): %d captures fused fewer than %d frames.\n", cut_short, args.frames);
   if (args.retry_advised > 0) {
     std::string rules;
