@@ -52,9 +52,9 @@ struct AdviceOptions {
   /// `precision`; 0.75 is where ~95 % of those 140 would pass, read off their predicted / measured
   /// noise share, and was then shown on seeds 4-6 (docs/benchmarks.md, "The re-capture protocol").
   double margin = 0.75;
-  /// The nearest face depth (median over the face's points) advised: the D415's Min-Z is ~310 mm at
-  /// 848 x 480 (~450 mm at 1280 x 720) and the nose lies 40-60 mm nearer than the face's median; the
-  /// verdict's thresholds were measured from 400 mm on (the envelope's nearest skin 400-700 mm).
+  /// The nearest face depth (median over the face's points) advised: the verdict's thresholds were
+  /// measured from 400 mm on (the envelope's nearest skin 400-700 mm). The depth mode's Min-Z under
+  /// the face's relief (min_z_margin_mm) floors it further where the capture says its mode.
   double min_face_depth_mm = 400;
   /// Where the capture's depth mode is known (FaceInFrame::depth_focal_px), the nearest advised is
   /// also the mode's Min-Z (depth_mode.hpp) + the face's relief + this margin: nearer, the nose gets
