@@ -138,6 +138,10 @@ SimulatedScene render_scene(const Mesh& skin, const SimulateOptions& o) {
     const Vec3 shiny[3] = {f.eyes[0], f.eyes[1], f.mouth};
     s.ointment = ointment_mask(cam, s.pose.ct_to_camera, s.depth, s.label, shiny);
   }
+  // Nearer than Min-Z the disparity lies beyond the matcher's search range: no depth there.
+  const double min_z = simulated_min_z_mm(o);
+  for (size_t i = 0; i < s.depth.data.size(); ++i)
+    if (s.depth.data[i] < min_z) s.invalid.data[i] = 1;
   return s;
 }
 
