@@ -161,11 +161,11 @@ void print_fit(const char* label, const Registration& r, const std::vector<Vec3>
     const TreStats t = compute_tre(targets, r.fine.ct_to_camera, truth);
     std::printf(
         " max=%.3f mean=%.3f pred=%.4f misfit=%.3f prec=%.4f chi2=%.3f bias=%.3f cellz=%.2f jk=%.4f ratio=%.3f z=%.0f scale=%.3f "
-        "points=%zu shape=%.4f,%.4f,%.4f se=%.4f,%.4f,%.4f oshift=%.3f ospread=%.4f dsoffset=%.3f fails=%s",
+        "points=%zu shape=%.4f,%.4f,%.4f se=%.4f,%.4f,%.4f oshift=%.3f ospread=%.4f dsoffset=%.3f %s fails=%s",
         t.max_mm, t.mean_mm, e.predicted_spread_mm, e.misfit_factor, e.precision_spread_mm, e.cell_chi2, e.max_cell_bias_mm,
         e.max_cell_bias_z, e.tre_spread_mm, e.spread_ratio, e.median_depth_mm, r.noise.scale, e.face_points, e.shape_scale.x(),
         e.shape_scale.y(), e.shape_scale.z(), e.shape_scale_se.x(), e.shape_scale_se.y(), e.shape_scale_se.z(), e.offset_shift_per_mm,
-        e.offset_spread_mm, e.depth_scale_skin_offset_mm, study::failed_rules(e, thresholds).c_str());
+        e.offset_spread_mm, e.depth_scale_skin_offset_mm, study::overlap_text(e).c_str(), study::failed_rules(e, thresholds).c_str());
   }
   std::printf(" |\n");
 }

@@ -91,6 +91,14 @@ inline std::string failed_rules(const Evidence& e, const VerdictThresholds& t) {
   return out.empty() ? "-" : out;
 }
 
+/// The overlap and its free-space counts (Evidence::overlap_*): "overlap 0.93 hidden 412 free 0.012 (35)".
+inline std::string overlap_text(const Evidence& e) {
+  char text[96];
+  std::snprintf(text, sizeof text, "overlap %.3f hidden %zu free %.3f (%zu)", e.overlap, e.overlap_hidden, e.free_space_fraction,
+                e.free_space_violations);
+  return text;
+}
+
 /// `--precision-limit MM` (VerdictThresholds::max_predicted_spread_mm), `--cell-chi2-null X`
 /// (VerdictThresholds::cell_chi2_null, the misfit factor's null), `--max-cell-chi2 X` and
 /// `--bias-floor MM` (the cell tests' limits: VerdictThresholds::max_cell_chi2, bias_floor_mm), for

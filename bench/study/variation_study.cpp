@@ -282,9 +282,11 @@ int run(int argc, char** argv) {
                   s.r.ok ? "ok" : ("refused (" + s.outcome() + ")").c_str(), tre, s.r.noise.scale, s.seconds);
       if (args.diagnose && !s.r.ok) std::printf("|   | | diag: why: %s |\n", s.r.reason.c_str());
       if (args.diagnose && s.has_fine)
-        std::printf("|   | | diag: inliers %.3f noise ratio %.2f chi2 %.2f max cell z %.2f spread %.2f (predicted %.2f) precision %.2f |\n",
-                    s.r.evidence.inlier_fraction, s.r.evidence.noise_ratio, s.r.evidence.cell_chi2, s.r.evidence.max_cell_bias_z,
-                    s.r.evidence.tre_spread_mm, s.r.evidence.predicted_spread_mm, s.r.evidence.precision_spread_mm);
+        std::printf(
+            "|   | | diag: inliers %.3f noise ratio %.2f chi2 %.2f max cell z %.2f spread %.2f (predicted %.2f) precision %.2f %s |\n",
+            s.r.evidence.inlier_fraction, s.r.evidence.noise_ratio, s.r.evidence.cell_chi2, s.r.evidence.max_cell_bias_z,
+            s.r.evidence.tre_spread_mm, s.r.evidence.predicted_spread_mm, s.r.evidence.precision_spread_mm,
+            study::overlap_text(s.r.evidence).c_str());
       std::fflush(stdout);
     }
   }

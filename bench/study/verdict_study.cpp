@@ -185,8 +185,8 @@ int run(int argc, char** argv) {
   std::printf(
       "| change | pose | seed | path | verdict | TRE mean / max (mm) | noise ratio | max cell z | max cell bias (mm) | cells | cell chi2 | "
       "TRE spread (mm) | "
-      "predicted spread (mm) | misfit factor | noise scale (measured) | shape scale u / v / w (SE) | rules failed |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "predicted spread (mm) | misfit factor | noise scale (measured) | shape scale u / v / w (SE) | overlap | rules failed |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   int genuine = 0, genuine_ok = 0, genuine_noisy = 0, genuine_noisy_ok = 0, accepted = 0, wrong_accepted = 0, wrong = 0, wrong_refused = 0;
   double worst_accepted = 0;
   for (const Change& c : changes) {
@@ -222,10 +222,12 @@ int run(int argc, char** argv) {
         char shape[96];
         std::snprintf(shape, sizeof shape, "%.3f / %.3f / %.3f (%.3f / %.3f / %.3f)", e.shape_scale.x(), e.shape_scale.y(),
                       e.shape_scale.z(), e.shape_scale_se.x(), e.shape_scale_se.y(), e.shape_scale_se.z());
-        std::printf("| %s | %s | %llu | %s | %s | %s | %.2f | %.1f | %.2f | %d | %.2f | %.2f | %.3f | %.3f | %.2f (%.2f) | %s | %s |\n",
-                    c.name, pose, static_cast<unsigned long long>(seed), path_taken.c_str(), verdict.c_str(), tre, e.noise_ratio,
-                    e.max_cell_bias_z, e.max_cell_bias_mm, e.cells, e.cell_chi2, e.tre_spread_mm, e.predicted_spread_mm, e.misfit_factor,
-                    r.noise.scale, r.noise.measured_scale, shape, has_fine ? study::failed_rules(e, options.verdict).c_str() : "-");
+        std::printf(
+            "| %s | %s | %llu | %s | %s | %s | %.2f | %.1f | %.2f | %d | %.2f | %.2f | %.3f | %.3f | %.2f (%.2f) | %s | %s | %s |\n",
+            c.name, pose, static_cast<unsigned long long>(seed), path_taken.c_str(), verdict.c_str(), tre, e.noise_ratio, e.max_cell_bias_z,
+            e.max_cell_bias_mm, e.cells, e.cell_chi2, e.tre_spread_mm, e.predicted_spread_mm, e.misfit_factor, r.noise.scale,
+            r.noise.measured_scale, shape, has_fine ? study::overlap_text(e).c_str() : "-",
+            has_fine ? study::failed_rules(e, options.verdict).c_str() : "-");
         std::fflush(stdout);
         if (c.genuine && p.noise == 1) {
           ++genuine;

@@ -174,8 +174,8 @@ namespace {
 
 // Steps 3-5 from reg.coarse: the face crop, fine, the verdict. Sets ok, stage, reason and rule.
 // `points`: depth_points(cap).
-void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vector<Vec3>& points, const RegisterOptions& o,
-                       Registration& reg) {
+void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vector<Vec3>& points, const Image<uint8_t>& occluders,
+                       const RegisterOptions& o, Registration& reg) {
   auto refuse = [&](const std::string& stage, const std::string& why) {
     reg.ok = false;
     reg.stage = stage;
@@ -187,7 +187,9 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
   // alone, before fine: nothing that merely misfits the CT is left out.
   auto t = Clock::now();
   reg.skin_colour = forehead_skin_colour(model, cap, points, reg.coarse.ct_to_camera, o.skin_colour);
-  const FaceCrop crop = crop_skin_face(model, cap, points, reg.coarse.ct_to_camera, reg.skin_colour, o.max_face_points, o.skin_colour);
+  Image<uint8_t> not_skin;
+  const FaceCrop crop =
+      crop_skin_face(model, cap, points, reg.coarse.ct_to_camera, reg.skin_colour, o.max_face_points, o.skin_colour, &not_skin);
   reg.not_skin_pixels = crop.left_out;
   const std::vector<Vec3>& face = reg.face_points = crop.points;
   reg.timing.crop_s += since(t);
@@ -204,7 +206,7 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
   // 5. Verdict.
   t = Clock::now();
   reg.evidence = gather_evidence(model.target, model.region, face, reg.fine, reg.coarse, model.landmarks, reg.camera_landmarks.landmarks,
-                                 reg.noise, cap.camera);
+                                 reg.noise, cap.camera, CameraView{&cap, &occluders, &not_skin});
   reg.evidence.pixels_per_point = crop.pixels_per_point();
   // The noise patch as wide as the capture's own correlation reads (depth_noise.hpp), not the
   // calibration's 7 px stereo window.
@@ -344,7 +346,7 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
     reg.camera_landmarks.path = "given";
     reg.coarse.ok = true;
     reg.coarse.ct_to_camera = *o.given_pose;
-    crop_fine_verdict(model, cap, points, o, reg);
+    crop_fine_verdict(model, cap, points, occluders, o, reg);
     return done();
   }
 
@@ -388,7 +390,7 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
     reg.coarse = coarse_register(model.landmarks, lm->landmarks, o.coarse);
     reg.timing.coarse_s = since(t);
     if (reg.coarse.ok) {
-      crop_fine_verdict(model, cap, points, o, reg);
+      crop_fine_verdict(model, cap, points, occluders, o, reg);
       if (reg.ok) return done();
     } else {
       reg.stage = "coarse";
@@ -431,7 +433,7 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
     reg.reason = first + "; the landmark-free surface search found no pose: " + reg.search.reason;
     return done();
   }
-  crop_fine_verdict(model, cap, points, o, reg);
+  crop_fine_verdict(model, cap, points, occluders, o, reg);
   if (!reg.ok) reg.reason = first + "; the landmark-free surface search proposed a pose, refused: " + reg.reason;
   return done();
 }

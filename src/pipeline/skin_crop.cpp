@@ -15,15 +15,18 @@ SkinColour forehead_skin_colour(const CtModel& model, const Capture& cap, const 
 }
 
 FaceCrop crop_skin_face(const CtModel& model, const Capture& cap, const std::vector<Vec3>& points, const Rigid& ct_to_camera,
-                        const SkinColour& colour, size_t max_points, const SkinColourOptions& o) {
+                        const SkinColour& colour, size_t max_points, const SkinColourOptions& o, Image<uint8_t>* not_skin_out) {
   // Judged only where the CT face's target (the region and its margin) falls under the pose: the
   // smoothing is find_not_skin's cost.
   Eigen::AlignedBox2i face_box;
   for (const Vec3f& q : model.target.points) face_box.extend(nearest_pixel(cap.camera, ct_to_camera * q.cast<double>()));
   face_box.min().array() -= 8;  // a face point off the CT skin (a wrong pose, tape) may project beside it
   face_box.max().array() += 8;
-  const Image<uint8_t> not_skin = find_not_skin(cap, colour, o, &face_box);
-  return crop_face(model, points, ct_to_camera, max_points, [&](const Vec3& p) { return marked(not_skin, nearest_pixel(cap.camera, p)); });
+  Image<uint8_t> not_skin = find_not_skin(cap, colour, o, &face_box);
+  FaceCrop crop =
+      crop_face(model, points, ct_to_camera, max_points, [&](const Vec3& p) { return marked(not_skin, nearest_pixel(cap.camera, p)); });
+  if (not_skin_out) *not_skin_out = std::move(not_skin);
+  return crop;
 }
 
 }  // namespace facereg

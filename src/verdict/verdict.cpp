@@ -142,11 +142,42 @@ class NearestDepth {
   std::vector<float> z_;
 };
 
+// How far the capture's depth at a CT point's nearest pixel may lie from the point (camera frame
+// c, skin normal n) before it says that something else is there: 4 sigma of the depth along the
+// ray (the sensor's, grown as 1 / cos(incidence) up to the grazing cap and fused, the unit's
+// quantisation, the CT model's), what rounding to the nearest pixel (up to 0.71 px off) moves the
+// depth on skin slanted at that incidence, and 1 mm for the pose of a genuine fit at the edges.
+double depth_tolerance_mm(const NoiseModel& noise, const Vec3& c, const Vec3& n, const PinholeCamera& camera) {
+  const double cos_inc = std::clamp(incidence(c, n).cos_inc, 0.1, 1.0);
+  const double sz = noise.sigma_z_mm(c.z()) * noise.fusion_factor() * std::min(1.0 / cos_inc, noise.grazing_cap);
+  const double sq = noise.depth_unit_mm / std::sqrt(12.0);
+  const double sigma = std::sqrt(sz * sz + sq * sq + noise.model_sigma_mm * noise.model_sigma_mm);
+  const double tan_inc = std::sqrt(1.0 - cos_inc * cos_inc) / cos_inc;
+  return 4.0 * sigma + 0.71 * c.z() / camera.fx * tan_inc + 1.0;
+}
+
+// What the capture saw at a CT point the overlap tests and no kept camera point covers.
+enum class Seen { kUnknown, kHidden, kFreeSpace };
+Seen seen_at(const CameraView& view, const NoiseModel& noise, const Vec3& c, const Vec3& n, const PinholeCamera& camera) {
+  if (!view.capture) return Seen::kUnknown;
+  const Image<uint16_t>& depth = view.capture->depth;
+  const Eigen::Vector2d px = camera.project(c);
+  const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
+  if (!depth.contains(x, y)) return Seen::kUnknown;
+  const double d = view.capture->depth_mm(x, y);
+  const double tolerance = depth_tolerance_mm(noise, c, n, camera);
+  if (d > 0 && d > c.z() + tolerance) return Seen::kFreeSpace;  // the camera sees past the skin the pose puts there
+  auto marks = [&](const Image<uint8_t>* m) { return m && m->contains(x, y) && (*m)(x, y); };
+  // Left out as not skin, and not beyond the point: what hides the skin there is no skin.
+  if (marks(view.occluders) || marks(view.not_skin)) return Seen::kHidden;
+  return Seen::kUnknown;
+}
+
 }  // namespace
 
 Evidence gather_evidence(const FineTarget& target, const FaceRegion& ct_region, const std::vector<Vec3>& cam_pts, const FineResult& fine,
                          const CoarseResult& coarse, const Landmarks3D& ct_lm, const Landmarks3D& cam_lm, const NoiseModel& noise,
-                         const PinholeCamera& camera) {
+                         const PinholeCamera& camera, const CameraView& view) {
   Evidence e;
   e.face_points = cam_pts.size();
   e.correspondences = fine.correspondences;
@@ -215,7 +246,8 @@ Evidence gather_evidence(const FineTarget& target, const FaceRegion& ct_region, 
   const PointIndex cam_index(std::move(mapped));
   const Vec3 cam_centre_ct = cam_to_ct.translation();
   const NearestDepth nearest_depth(target, fine.ct_to_camera, camera);
-  size_t visible = 0, covered = 0;
+  const Mat3 rot = fine.ct_to_camera.linear();
+  size_t visible = 0, covered = 0, hidden = 0, free_space = 0;
   for (size_t j = 0; j < target.size(); ++j) {
     const Vec3 y = target.points[j].cast<double>();
     if (!ct_region.contains(y)) continue;
@@ -224,11 +256,26 @@ Evidence gather_evidence(const FineTarget& target, const FaceRegion& ct_region, 
     if (target.normals[j].cast<double>().dot(-ray / dist) < std::cos(70.0 * M_PI / 180.0)) continue;
     const Vec3 yc = fine.ct_to_camera * y;
     if (!nearest_depth.visible(yc)) continue;  // outside the image, or behind the face
-    ++visible;
     const float radius = static_cast<float>(std::max(1.5, 3.0 * yc.z() / camera.fx));
-    if (cam_index.nearest(target.points[j], radius) >= 0) ++covered;
+    if (cam_index.nearest(target.points[j], radius) >= 0) {
+      ++visible;
+      ++covered;
+      continue;
+    }
+    const Seen seen = seen_at(view, noise, yc, rot * target.normals[j].cast<double>(), camera);
+    if (seen == Seen::kHidden) {
+      ++hidden;
+      continue;
+    }
+    ++visible;
+    if (seen == Seen::kFreeSpace) ++free_space;
   }
   e.overlap = visible ? static_cast<double>(covered) / static_cast<double>(visible) : 0.0;
+  e.overlap_points = visible;
+  e.overlap_covered = covered;
+  e.overlap_hidden = hidden;
+  e.free_space_violations = free_space;
+  e.free_space_fraction = visible ? static_cast<double>(free_space) / static_cast<double>(visible) : 0.0;
 
   // Landmarks after fine.
   std::vector<double> lres;

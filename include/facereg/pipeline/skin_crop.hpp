@@ -21,8 +21,10 @@ SkinColour forehead_skin_colour(const CtModel& model, const Capture& capture, co
 /// crop_face of `points` under `ct_to_camera`, leaving out each point whose colour pixel
 /// find_not_skin marks for `colour` (FaceCrop::left_out counts them), judged only in the box the
 /// CT face target covers under the pose (+ 8 px: a point off the skin may project beside it). A
-/// `colour` not valid leaves nothing out.
+/// `colour` not valid leaves nothing out. `not_skin` (optional): receives find_not_skin's mask, for
+/// the verdict's view of what hides the face (CameraView).
 FaceCrop crop_skin_face(const CtModel& model, const Capture& capture, const std::vector<Vec3>& points, const Rigid& ct_to_camera,
-                        const SkinColour& colour, size_t max_points, const SkinColourOptions& options = {});
+                        const SkinColour& colour, size_t max_points, const SkinColourOptions& options = {},
+                        Image<uint8_t>* not_skin = nullptr);
 
 }  // namespace facereg

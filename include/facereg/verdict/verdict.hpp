@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "facereg/capture/capture.hpp"
 #include "facereg/coarse/coarse.hpp"
 #include "facereg/fine/face_region.hpp"
 #include "facereg/fine/fine.hpp"
@@ -106,6 +107,16 @@ struct Evidence {
   double inlier_rmse_mm = 0;
   double noise_ratio = 0;  ///< robust residual sigma / expected sigma, per point (1.4826 MAD of r_i / sigma_i)
   double overlap = 0;      ///< fraction of the CT face region facing the camera that the capture covers
+  /// The overlap's counts (gather_evidence): CT face points it tests (facing the camera, not behind
+  /// the target itself, not hidden), those a kept camera point covers, those hidden behind what the
+  /// capture left out as not skin (CameraView: not counted), and of the tested points those where
+  /// the capture's depth lies beyond the CT point by more than its noise allows -- the camera sees
+  /// through where the pose puts skin: evidence against the pose (free_space_fraction: of overlap_points).
+  size_t overlap_points = 0;
+  size_t overlap_covered = 0;
+  size_t overlap_hidden = 0;
+  size_t free_space_violations = 0;
+  double free_space_fraction = 0;
   int landmark_pairs = 0;
   double landmark_residual_mm = 0;  ///< median |T_fine ct - cam| over the eye/nose pairs
   double landmark_residual_max_mm = 0;
@@ -332,14 +343,30 @@ struct Verdict {
                        ///< empty when ok
 };
 
+/// What the camera saw along each CT point's ray, for the overlap (gather_evidence): the capture's
+/// depth (aligned to the colour camera gather_evidence is given), and the pixels the capture left
+/// out of the face as not skin: find_occluders' (a tube standing off the skin) and find_not_skin's
+/// (tape, eye pads, a drape by their colour; 0 where it did not judge). Any may be null: without
+/// the capture the overlap is the CT's alone (every tested point counts, none is hidden).
+struct CameraView {
+  const Capture* capture = nullptr;
+  const Image<uint8_t>* occluders = nullptr;
+  const Image<uint8_t>* not_skin = nullptr;
+};
+
 /// Camera face points are in the camera frame; the fine result's match/residual refer to them.
 /// Overlap: the CT face-region points that face the camera (within 70 deg of the line of sight:
 /// beyond that the D415 returns no depth) and project into the image, covered when a camera point
-/// lies within 3 pixel footprints. Self-occlusion (the nose at 30 deg yaw) is not modelled, so a
-/// genuine turned capture scores a little below 1.
+/// lies within 3 pixel footprints; points behind the target's own nearer skin (the nose at 30 deg
+/// yaw, the orbit behind an MR's eyelids) are not tested. With `view`, free space: an uncovered
+/// point whose pixel the capture left out as not skin, and whose depth there is nearer than the
+/// point, as near within its noise, or missing, is hidden behind what the capture knows is no skin
+/// (a tube, eye pads, tape, a drape) and not tested either; an uncovered point whose pixel's depth
+/// lies beyond it by more than its noise is a free-space violation (counted, still uncovered).
 Evidence gather_evidence(const FineTarget& target, const FaceRegion& ct_region, const std::vector<Vec3>& camera_face_points,
                          const FineResult& fine, const CoarseResult& coarse, const Landmarks3D& ct_landmarks,
-                         const Landmarks3D& camera_landmarks, const NoiseModel& noise, const PinholeCamera& camera);
+                         const Landmarks3D& camera_landmarks, const NoiseModel& noise, const PinholeCamera& camera,
+                         const CameraView& view = {});
 
 /// A test's noise patch with the capture's measured correlation (Evidence::noise_patch_scale, the
 /// patch's area against the calibration's) trusted only in the direction that makes the test
