@@ -54,8 +54,8 @@ TEST(FreeSpace, NasalTubeAndEyePadsHideTheFaceTheyCover) {
   EXPECT_LT(e.free_space_fraction, 0.01);
 }
 
-// One frame of a bare face, frontal: the fitted pose has no free space; the same pose moved 10 mm
-// sideways or toward the camera puts skin where the camera sees past it.
+// One frame of a bare face, mildly turned: the fitted pose has no free space; the same pose moved
+// 10 mm sideways, up or toward the camera puts skin where the camera sees past it (`free_space`).
 TEST(FreeSpace, AWrongPoseSeesThroughTheSkin) {
   const auto& s = test::sample_model();
   const auto& ct = test::prepared_ct();
@@ -69,6 +69,7 @@ TEST(FreeSpace, AWrongPoseSeesThroughTheSkin) {
   std::printf("genuine: overlap %.3f free %.4f (%zu of %zu)\n", genuine.overlap, genuine.free_space_fraction, genuine.free_space_violations,
               genuine.overlap_points);
   EXPECT_LT(genuine.free_space_fraction, 0.01);
+  EXPECT_TRUE(verdict_checks(genuine).back().pass);
   for (const Vec3& shift : {Vec3(10, 0, 0), Vec3(0, 10, 0), Vec3(0, 0, -10)}) {
     FineResult moved = r.fine;
     moved.ct_to_camera.pretranslate(shift);
@@ -76,6 +77,9 @@ TEST(FreeSpace, AWrongPoseSeesThroughTheSkin) {
     std::printf("moved (%.0f, %.0f, %.0f) mm: overlap %.3f free %.4f (%zu of %zu)\n", shift.x(), shift.y(), shift.z(), wrong.overlap,
                 wrong.free_space_fraction, wrong.free_space_violations, wrong.overlap_points);
     EXPECT_GT(wrong.free_space_fraction, 0.1) << shift.transpose();  // 0.289, 0.135, 0.959 when written
+    const RuleCheck free_space = verdict_checks(wrong).back();       // the rule the fraction refuses by
+    EXPECT_EQ(free_space.rule, "free_space");
+    EXPECT_FALSE(free_space.pass) << shift.transpose();
   }
 }
 

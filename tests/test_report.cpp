@@ -87,7 +87,7 @@ window.addEventListener('load', function () {
 }
 
 const std::vector<std::string> kRules = {"face_points", "converged",  "fine_vs_coarse", "inliers", "noise_ratio", "biased_cells",
-                                         "cell_chi2",   "tre_spread", "precision",      "overlap", "landmarks"};
+                                         "cell_chi2",   "tre_spread", "precision",      "overlap", "landmarks",   "free_space"};
 
 void expect_page_ok(const std::string& html, const std::string& failed_rule, int images) {
   std::string console;
@@ -233,6 +233,7 @@ TEST(Verdict, ChecksAgreeWithDecide) {
       {"precision", [](Evidence& x) { x.predicted_spread_mm = 1; }},
       {"overlap", [](Evidence& x) { x.overlap = 0.2; }},
       {"landmarks", [](Evidence& x) { x.landmark_residual_mm = 40; }},
+      {"free_space", [](Evidence& x) { x.free_space_fraction = 0.2; }},
   };
   for (const auto& [rule, f] : spoil) {
     Evidence x = e;

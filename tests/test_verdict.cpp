@@ -94,6 +94,7 @@ TEST(Verdict, EachRuleRefusesOnItsOwn) {
       {"unstable", [](Evidence& e) { e.tre_spread_mm = 2.0; }, "does not pin the pose down"},
       {"small overlap", [](Evidence& e) { e.overlap = 0.3; }, "covers only"},
       {"landmarks off", [](Evidence& e) { e.landmark_residual_mm = 30; }, "landmarks disagree"},
+      {"seen through", [](Evidence& e) { e.free_space_fraction = 0.08; }, "sees past the fitted CT skin"},
   };
   std::set<std::string> rules;  // each case refused by its own, named rule
   for (const Case& c : cases) {

@@ -53,6 +53,10 @@ nlohmann::json registration_json(const Registration& r, const CtModel& model, co
   j["metrics"] = {{"rmse_mm", e.inlier_rmse_mm},
                   {"inlier_fraction", e.inlier_fraction},
                   {"overlap", e.overlap},
+                  // Of the CT face points the overlap tests: hidden behind what the capture left out
+                  // as not skin (not tested), and the share where the camera sees past the fitted skin.
+                  {"overlap_hidden_points", e.overlap_hidden},
+                  {"free_space_fraction", e.free_space_fraction},
                   {"iterations", r.fine.iterations},
                   {"landmark_residual_mm", e.landmark_residual_mm},
                   {"landmark_residual_max_mm", e.landmark_residual_max_mm},

@@ -411,6 +411,10 @@ Verdict decide(Evidence& e, const VerdictThresholds& t) {
   if (e.landmark_residual_mm > t.max_landmark_residual_mm)
     return fail("landmarks", "after fine the landmarks disagree by " + fmt(e.landmark_residual_mm, 1) + " mm (median; limit " +
                                  fmt(t.max_landmark_residual_mm, 0) + " mm)");
+  if (e.free_space_fraction > t.max_free_space_fraction)
+    return fail("free_space", "the camera sees past the fitted CT skin at " + fmt(100 * e.free_space_fraction, 1) +
+                                  " % of the face points it tests (limit " + fmt(100 * t.max_free_space_fraction, 0) +
+                                  " %): the depth there lies beyond where the pose puts skin, so the pose or the head is wrong");
   v.ok = true;
   return v;
 }

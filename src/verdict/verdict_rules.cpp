@@ -29,6 +29,7 @@ std::vector<RuleCheck> verdict_checks(const Evidence& e, const VerdictThresholds
           t.max_predicted_spread_mm);
   at_least("overlap", "fraction of the facing CT face region covered", e.overlap, t.min_overlap);
   at_most("landmarks", "median landmark distance after fine (mm)", e.landmark_residual_mm, t.max_landmark_residual_mm);
+  at_most("free_space", "share of the tested CT face points the camera sees past", e.free_space_fraction, t.max_free_space_fraction);
   return rows;
 }
 

@@ -333,13 +333,24 @@ struct VerdictThresholds {
   /// calibrated (README, "What it cannot see").
   double depth_scale_z = 4.0;
   double max_depth_scale_shift_mm = 1.0;
+  /// Free space (Evidence::free_space_fraction; docs/verdict.md, "Free space"): of the CT face points
+  /// the overlap tests, the share where the capture's depth lies beyond the fitted skin by more than
+  /// its noise allows -- the camera sees through where the pose puts skin. Genuine fits read 0.000
+  /// (envelope seeds 1-3, every fit < 1.5 mm; the verdict studies' genuine rows), faces deformed or
+  /// stretched up to 0.016; the T1 head fitted as the CT 0.013-0.36 (median ~0.09), wrong poses of the
+  /// CT's own face 0.02-0.36. 0.05 sits 3 x above the deformed faces' maximum, for what the simulator
+  /// does not draw (a real sensor's mixed pixels at the face's outline). The last rule: it refuses no
+  /// fit that every other rule passes in any run measured, and stands behind them against a wrong head.
+  /// Without a CameraView (the tracker) the fraction is 0 and the rule passes.
+  double max_free_space_fraction = 0.05;
 };
 
 struct Verdict {
   bool ok = false;
   std::string reason;  ///< why not (empty when ok)
   std::string rule;    ///< the test that refused: "face_points", "converged", "fine_vs_coarse", "inliers", "noise_ratio",
-                       ///< "biased_cells", "cell_chi2", "shape_scale", "depth_scale", "tre_spread", "precision", "overlap", "landmarks";
+                       ///< "biased_cells", "cell_chi2", "shape_scale", "depth_scale", "tre_spread", "precision", "overlap", "landmarks",
+                       ///< "free_space";
                        ///< empty when ok
 };
 
