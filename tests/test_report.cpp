@@ -149,7 +149,7 @@ TEST(ReportCli, AcceptedAndRefusedPagesInChromium) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ASSERT_TRUE(fs::exists(out + "/report.html"));
   const auto j = read_json(out + "/registration.json");
-  ASSERT_EQ(j["verdict_rules"].size(), 15u);    // 13 rules; fine_vs_coarse and tre_spread have two rows each
+  ASSERT_EQ(j["verdict_rules"].size(), 16u);    // 14 rules; fine_vs_coarse and tre_spread have two rows each
   expect_page_ok(out + "/report.html", "", 8);  // overlay, zoom, residuals, bar, 3 slices, landmarks
 
   // The overlay is right: the CT outline drawn through the registered pose lies on the face's
