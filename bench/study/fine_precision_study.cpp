@@ -121,6 +121,7 @@ int run(int argc, char** argv) {
     so.noise = args.noise;
     so.tube = i % 2 == 1;
     so.noise_texture = 0.3;
+    choose_user_depth_mode(so);  // as the envelope's auto: 848x480 where 1280x720's Min-Z cuts the nose
     Simulation sim;
     try {
       sim = simulate(skin, so);

@@ -6,6 +6,8 @@
 // another head, the wrong head -- over the same seeded draw of envelope captures (row 0 is that
 // draw unchanged: a paired reference). A capture accepted with max TRE >= 2 mm is a bug; on the
 // wrong-head rows there is no truth, and any acceptance is one.
+// Depth: recorded at 1280x720 where the nearest skin is beyond its Min-Z, else at 848x480, as the
+// envelope's --depth-mode auto (since session 13: before it, 1280x720 without Min-Z).
 //
 //   build/bin/facereg_variation_study [--n N] [--seed S] [--rows I,J,..] [--frames F] [--still] [--mri PATH] [--diagnose] [CT]
 //
@@ -272,6 +274,7 @@ int run(int argc, char** argv) {
       study::dress(so, level, rng);
       std::mt19937_64 own(args.seed * 7919 + static_cast<uint64_t>(ri) * 1000003 + static_cast<uint64_t>(i));
       row.vary(so, own, i);
+      choose_user_depth_mode(so);  // as the envelope's auto: 848x480 where 1280x720's Min-Z cuts the nose
       so.frames = args.frames;
       Simulation sim;
       try {
