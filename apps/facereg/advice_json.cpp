@@ -27,7 +27,7 @@ nlohmann::json advice_json(const CaptureAdvice& a) {
        "advised_face_depth_mm where it reaches aimed_mm (not nearer than nearest_face_depth_mm: the D415's range or the "
        "face leaving the colour frame). A prediction, not a promise: the re-capture is judged afresh"}};
   if (a.depth_mode_known) {  // the capture said its depth mode: the advised one, and its Min-Z under the face's relief
-    j["depth_mode"] = std::to_string(a.depth_mode.width) + "x" + std::to_string(a.depth_mode.height);
+    j["depth_mode"] = depth_mode_text(a.depth_mode);
     j["depth_mode_changed"] = a.depth_mode_changed;
     j["depth_min_z_mm"] = a.min_z_mm;
   }

@@ -246,7 +246,7 @@ int run_simulate(SimulateArgs& a) {
                      {"subpixel", o.subpixel},
                      {"baseline_mm", o.baseline_mm},
                      {"depth_focal_px", o.depth_focal_px},
-                     {"depth_mode", std::to_string(o.depth_mode.width) + "x" + std::to_string(o.depth_mode.height)},
+                     {"depth_mode", depth_mode_text(o.depth_mode)},
                      {"depth_mode_focal_px", simulated_depth_focal_px(o)},
                      {"disparity_shift_px", o.depth_mode.disparity_shift_px},
                      {"min_z_mm", simulated_min_z_mm(o)},

@@ -121,8 +121,6 @@ void choose_depth_mode(const Args& a, SimulateOptions& so) {
   if (a.auto_mode && a.min_z) choose_user_depth_mode(so);
 }
 
-std::string mode_text(const DepthMode& m) { return std::to_string(m.width) + "x" + std::to_string(m.height); }
-
 const char* const kUsage =
     "usage: facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..] [--diagnose] "
     "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points "
@@ -283,7 +281,7 @@ int run(int argc, char** argv) {
     const bool has_fine = scored.has_fine;
     const TreStats& t = scored.tre;
     seconds.push_back(scored.seconds);
-    for (Group* g : {&all, &by[level][noise], &by_mode[mode_text(so.depth_mode) + (so.clip_min_z ? "" : " without Min-Z")]}) {
+    for (Group* g : {&all, &by[level][noise], &by_mode[depth_mode_text(so.depth_mode) + (so.clip_min_z ? "" : " without Min-Z")]}) {
       ++g->captures;
       g->registered += r.ok;
       g->good += r.ok && t.max_mm < 1.5;
@@ -355,6 +353,7 @@ int run(int argc, char** argv) {
       const double was_mm = before.evidence.median_depth_mm, overlap_was = before.evidence.overlap;
       const size_t face_points_was = before.evidence.face_points;
       Retries& tally = retries[attempt];
+      const DepthMode mode_was = again.depth_mode;
       again.distance_mm += a.advised_depth_mm - was_mm;
       if (a.depth_mode_known) again.depth_mode = a.depth_mode;  // the advice's mode: where the re-capture's nose keeps its depth
       again.seed = so.seed + static_cast<uint64_t>(attempt + 1) * kRetrySeed;
@@ -390,7 +389,7 @@ int run(int argc, char** argv) {
           a.passes_at_advised ? 1 : 0, a.predicted_at_advised_mm, r2.ok ? "ok" : ("refused (" + again_scored.outcome() + ")").c_str(),
           r2.evidence.median_depth_mm, r2.evidence.precision_spread_mm,
           again_scored.has_fine ? std::to_string(again_scored.tre.max_mm).c_str() : "-", r2.noise.frames, r2.evidence.face_points,
-          face_points_was, r2.evidence.overlap, overlap_was, mode_text(again.depth_mode).c_str(), mode_text(so.depth_mode).c_str());
+          face_points_was, r2.evidence.overlap, overlap_was, depth_mode_text(again.depth_mode).c_str(), depth_mode_text(mode_was).c_str());
       if (args.diagnose && !r2.ok) std::printf("|   | retry %s why: %s |\n", label.c_str(), r2.reason.c_str());
       if (good2) {
         good_within[attempt + 2] += 1;
@@ -422,7 +421,7 @@ int run(int argc, char** argv) {
   for (const auto& [m, g] : by_mode)
     modes += (modes.empty() ? "" : "; ") + m + ": " + std::to_string(g.captures) + " captures, registered " + std::to_string(g.registered) +
              ", < 1.5 mm " + std::to_string(g.good) + ", accepted >= 2 mm " + std::to_string(g.wrong_accepted);
-  std::printf("Depth modes (--depth-mode %s): %s.\n", args.auto_mode ? "auto" : mode_text(args.mode).c_str(), modes.c_str());
+  std::printf("Depth modes (--depth-mode %s): %s.\n", args.auto_mode ? "auto" : depth_mode_text(args.mode).c_str(), modes.c_str());
   if (args.still) std::printf("Stillness check (--still): %d captures fused fewer than %d frames.\n", cut_short, args.frames);
   if (args.retry_advised > 0) {
     std::string rules;

@@ -11,12 +11,15 @@ double depth_min_z_mm(double depth_focal_px, double disparity_shift_px, double b
   return depth_focal_px * baseline_mm / (kD4DisparityRangePx + disparity_shift_px);
 }
 
+bool depth_mode_in_range(const DepthMode& m) { return m.width >= 16 && m.height >= 16 && m.width <= 4096 && m.height <= 4096; }
+
+std::string depth_mode_text(const DepthMode& m) { return std::to_string(m.width) + "x" + std::to_string(m.height); }
+
 bool parse_depth_mode(const char* text, DepthMode& mode) {
-  int w = 0, h = 0;
+  DepthMode m = mode;
   char tail = 0;
-  if (std::sscanf(text, "%dx%d%c", &w, &h, &tail) != 2 || w < 16 || h < 16 || w > 4096 || h > 4096) return false;
-  mode.width = w;
-  mode.height = h;
+  if (std::sscanf(text, "%dx%d%c", &m.width, &m.height, &tail) != 2 || !depth_mode_in_range(m)) return false;
+  mode = m;
   return true;
 }
 

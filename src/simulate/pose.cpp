@@ -58,8 +58,7 @@ void validate(const SimulateOptions& o) {
   if (!(o.fx >= 0) || !(o.fy >= 0) || !finite(o.fx) || !finite(o.fy)) bad("--fx/--fy must be positive (0 = D415 default)");
   if (o.frames < 1 || o.frames > 10000) bad("--frames must be 1..10000");
   if (!(o.dropout >= 0 && o.dropout < 1)) bad("dropout must be in [0, 1)");
-  if (o.depth_mode.width < 16 || o.depth_mode.height < 16 || o.depth_mode.width > 4096 || o.depth_mode.height > 4096)
-    bad("--depth-mode must be 16..4096 px each way");
+  if (!depth_mode_in_range(o.depth_mode)) bad("--depth-mode must be 16..4096 px each way");
   if (!(o.depth_mode.disparity_shift_px >= 0 && o.depth_mode.disparity_shift_px <= 512)) bad("--disparity-shift must be 0..512 px");
   if (!(o.stereo_window_px >= 1 && o.stereo_window_px <= 31)) bad("--stereo-window must be 1..31 px");
   if (!(o.static_noise_share >= 0 && o.static_noise_share <= 1)) bad("--static-noise-share must be 0..1");

@@ -253,9 +253,9 @@ std::string advice_sentence(const CaptureAdvice& a) {
   if (!a.computed) return "";
   std::string s = "predicted from this capture's own noise and misfit: ";
   // A coarser depth mode sees nearer: the re-capture must record in it, or the nose gets no depth.
-  const std::string mode = a.depth_mode_changed ? " with the depth recorded at " + std::to_string(a.depth_mode.width) + "x" +
-                                                      std::to_string(a.depth_mode.height) + " (its Min-Z " + fmt(a.min_z_mm, 0) + " mm)"
-                                                : "";
+  const std::string mode =
+      a.depth_mode_changed ? " with the depth recorded at " + depth_mode_text(a.depth_mode) + " (its Min-Z " + fmt(a.min_z_mm, 0) + " mm)"
+                           : "";
   if (a.passes_at_advised && a.advised_depth_mm < a.face_depth_mm)
     s += "the camera at <= " + fmt(a.advised_depth_mm, 0) + " mm from the face (now " + fmt(a.face_depth_mm, 0) + " mm)" + mode +
          " would be expected to pass (" + fmt(a.predicted_at_advised_mm, 2) + " mm there)";
@@ -267,8 +267,8 @@ std::string advice_sentence(const CaptureAdvice& a) {
   else
     s += "even at " + fmt(a.advised_depth_mm, 0) + " mm from the face (now " + fmt(a.face_depth_mm, 0) + " mm; the nearest " +
          (a.nearest_by_frame   ? "at which the face stays in the colour frame"
-          : a.depth_mode_known ? "at which the face's nearest point stays beyond the " + std::to_string(a.depth_mode.width) + "x" +
-                                     std::to_string(a.depth_mode.height) + " depth mode's Min-Z (" + fmt(a.min_z_mm, 0) + " mm)"
+          : a.depth_mode_known ? "at which the face's nearest point stays beyond the " + depth_mode_text(a.depth_mode) +
+                                     " depth mode's Min-Z (" + fmt(a.min_z_mm, 0) + " mm)"
                                : std::string("advised for the D415")) +
          ") it would be " + fmt(a.predicted_at_advised_mm, 2) +
          " mm: this pose does not hold the information at this noise; turn the face more head-on";

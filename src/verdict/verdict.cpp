@@ -50,12 +50,16 @@ Incidence incidence(const Vec3& p, const Vec3& n) {
 
 }  // namespace
 
+double NoiseModel::ray_variance_mm2(const Vec3& p, const Vec3& n) const {
+  const double sz = sigma_z_mm(p.z()) * fusion_factor() * std::min(1.0 / incidence(p, n).cos_inc, grazing_cap);
+  const double sq = depth_unit_mm / std::sqrt(12.0);
+  return sz * sz + sq * sq;
+}
+
 double NoiseModel::point_sigma_mm(const Vec3& p, const Vec3& n) const {
   if (!(p.norm() > 0)) return model_sigma_mm;
-  const Incidence i = incidence(p, n);
-  const double sz = sigma_z_mm(p.z()) * fusion_factor() * std::min(1.0 / i.cos_inc, grazing_cap);
-  const double sq = depth_unit_mm / std::sqrt(12.0);
-  return std::sqrt((sz * sz + sq * sq) * i.along_normal * i.along_normal + model_sigma_mm * model_sigma_mm);
+  const double along = incidence(p, n).along_normal;
+  return std::sqrt(ray_variance_mm2(p, n) * along * along + model_sigma_mm * model_sigma_mm);
 }
 
 double NoiseModel::white_quantisation_mm() const {
@@ -149,9 +153,7 @@ class NearestDepth {
 // depth on skin slanted at that incidence, and 1 mm for the pose of a genuine fit at the edges.
 double depth_tolerance_mm(const NoiseModel& noise, const Vec3& c, const Vec3& n, const PinholeCamera& camera) {
   const double cos_inc = std::clamp(incidence(c, n).cos_inc, 0.1, 1.0);
-  const double sz = noise.sigma_z_mm(c.z()) * noise.fusion_factor() * std::min(1.0 / cos_inc, noise.grazing_cap);
-  const double sq = noise.depth_unit_mm / std::sqrt(12.0);
-  const double sigma = std::sqrt(sz * sz + sq * sq + noise.model_sigma_mm * noise.model_sigma_mm);
+  const double sigma = std::sqrt(noise.ray_variance_mm2(c, n) + noise.model_sigma_mm * noise.model_sigma_mm);
   const double tan_inc = std::sqrt(1.0 - cos_inc * cos_inc) / cos_inc;
   return 4.0 * sigma + 0.71 * c.z() / camera.fx * tan_inc + 1.0;
 }

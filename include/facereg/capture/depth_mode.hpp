@@ -5,6 +5,8 @@
 /// the disparity shift, so nothing nearer than Min-Z = f * B / (126 + shift) gets a depth. @file
 #pragma once
 
+#include <string>
+
 namespace facereg {
 
 struct DepthMode {
@@ -24,7 +26,11 @@ double depth_mode_focal_px(const DepthMode& mode, double native_focal_px = kD415
 /// The nearest depth (mm) with depth at a depth focal length (px): f * B / (range + shift).
 double depth_min_z_mm(double depth_focal_px, double disparity_shift_px = 0, double baseline_mm = kD415BaselineMm);
 
-/// "1280x720"; parse_depth_mode reads that form back (false when it is not W x H, 16..4096 px).
+/// Whether the mode's size is one the simulator and the readers take: 16..4096 px each way.
+bool depth_mode_in_range(const DepthMode& mode);
+
+/// "1280x720"; parse_depth_mode reads that form back (false when it is not W x H in range).
+std::string depth_mode_text(const DepthMode& mode);
 const char* const kDepthModeHelp = "the depth imagers' resolution, WxH (1280x720 native; 848x480, 640x360, ...)";
 bool parse_depth_mode(const char* text, DepthMode& mode);
 

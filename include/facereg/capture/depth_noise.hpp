@@ -12,6 +12,7 @@
 #include <cstddef>
 
 #include "facereg/capture/capture.hpp"
+#include "facereg/capture/depth_mode.hpp"
 
 namespace facereg {
 
@@ -21,7 +22,7 @@ struct DepthNoiseOptions {
   /// sigma = window / 2.355 * fx / focal. A window of +-window_sigmas of those on each side. The
   /// correction for what a window absorbs uses the width measured on the capture instead.
   double matching_window_px = 7.0;
-  double depth_focal_px = 1004.7;  ///< used when the capture does not say its depth mode's (Capture::depth_focal_px)
+  double depth_focal_px = kD415NativeDepthFocalPx;  ///< used when the capture does not say its depth mode's (Capture::depth_focal_px)
   /// The measured correlation width replaces the assumed one when it reads beyond this factor of
   /// it either way (7 px captures read 0.83-1.08 x; 4 px ones 0.57-0.63 x, 12 px 1.44-1.53 x).
   double correlation_tolerance = 1.3;

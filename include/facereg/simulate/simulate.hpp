@@ -95,11 +95,11 @@ struct SimulateOptions {
   double skin_deform_wavelength_mm = 60;
 
   /// Sensor model (docs/simulator.md). Defaults are the D415's.
-  double dropout = 0.01;           ///< fraction of valid pixels randomly lost
-  double subpixel = 0.08;          ///< stereo matching subpixel RMS (px)
-  double baseline_mm = 55.0;       ///< left-right imager baseline
-  double depth_focal_px = 1004.7;  ///< depth imager focal length at native 1280x720, HFOV 65 deg
-  double stereo_window_px = 7.0;   ///< matching window in the depth mode's pixels: the noise correlation
+  double dropout = 0.01;                            ///< fraction of valid pixels randomly lost
+  double subpixel = 0.08;                           ///< stereo matching subpixel RMS (px)
+  double baseline_mm = kD415BaselineMm;             ///< left-right imager baseline
+  double depth_focal_px = kD415NativeDepthFocalPx;  ///< depth imager focal length at native 1280x720, HFOV 65 deg
+  double stereo_window_px = 7.0;                    ///< matching window in the depth mode's pixels: the noise correlation
   /// The depth imagers' output mode (capture/depth_mode.hpp): their focal length there (the native
   /// one scaled) sets the depth noise z^2 s / (f B) and the noise correlation's width in colour
   /// pixels (the matching window is fixed in the mode's pixels), and Min-Z: nothing nearer than

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "facereg/capture/capture.hpp"
+#include "facereg/capture/depth_mode.hpp"
 #include "facereg/coarse/coarse.hpp"
 #include "facereg/fine/face_region.hpp"
 #include "facereg/fine/fine.hpp"
@@ -23,10 +24,10 @@ namespace facereg {
 
 struct NoiseModel {
   double subpixel = 0.08;
-  double baseline_mm = 55.0;
-  double focal_px = 1004.7;
-  double depth_unit_mm = 1.0;  ///< capture depth_scale in mm (quantisation step)
-  int frames = 1;              ///< fused frames (fuse_frames: per-pixel mean, flicker left out)
+  double baseline_mm = kD415BaselineMm;
+  double focal_px = kD415NativeDepthFocalPx;  ///< the depth mode's (Capture::depth_focal_px when known)
+  double depth_unit_mm = 1.0;                 ///< capture depth_scale in mm (quantisation step)
+  int frames = 1;                             ///< fused frames (fuse_frames: per-pixel mean, flicker left out)
   /// frames > 1: the depth unit of the frames that were fused (mm; 0 = not known). Their mean
   /// dithers it: its white part is what white_sigma_mm counts.
   double frame_depth_unit_mm = 0;
@@ -73,6 +74,10 @@ struct NoiseModel {
   /// z component) -- the same as head-on up to ~70 deg of incidence, less beyond (where the
   /// grazing factor stops growing) -- plus the CT model's error along the normal.
   double point_sigma_mm(const Vec3& p, const Vec3& n) const;
+  /// The variance (mm^2) of camera point p's depth error along its ray on skin of unit normal n: the
+  /// stereo noise x fusion x min(1 / cos(incidence), grazing_cap) and the depth unit's quantisation
+  /// (point_sigma_mm carries it to the residual; the free-space test reads it along the ray).
+  double ray_variance_mm2(const Vec3& p, const Vec3& n) const;
   /// The depth unit's quantisation alone (unit / sqrt(12)) as point_sigma_mm carries it to the
   /// residual: the part of it that is white, independent from pixel to pixel (|ACF| <= 0.05 at lags
   /// 1-3 px on simulated faces, docs/verdict.md), where the stereo noise is correlated. Fused
@@ -238,7 +243,7 @@ struct VerdictThresholds {
   /// The depth imagers' focal length those patches hold at: the native 1280x720 mode (1004.7 px)
   /// every threshold was calibrated in. The window is fixed in the depth mode's pixels, so a
   /// coarser mode's spans more colour pixels: (1004.7 / f_depth)^2 the area, 2.28 x at 848x480.
-  double correlation_depth_focal_px = 1004.7;
+  double correlation_depth_focal_px = kD415NativeDepthFocalPx;
   size_t min_cell_points = 40;  ///< a cell counts from this many face pixels (kept points x Evidence::pixels_per_point)
   int max_biased_cells = 0;
   /// Many cells each a little off (a deformed or different face the rigid fit spreads its misfit
