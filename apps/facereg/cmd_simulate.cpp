@@ -205,6 +205,7 @@ int run_simulate(SimulateArgs& a) {
 
   const SimulateOptions& o = a.options;
   const PinholeCamera& cam = sim.scene.camera;
+  const Lighting light = lighting(o);
   nlohmann::json j;
   j["ct_to_camera"] = rigid_json(sim.scene.pose.ct_to_camera);
   j["ct_to_camera_note"] = "4x4 row-major: CT LPS mm -> colour camera mm (x right, y down, z forward)";
@@ -258,8 +259,8 @@ int run_simulate(SimulateArgs& a) {
                      {"color_noise_dn", o.color_noise_dn},
                      {"skin_colour", vec_json(o.skin_colour)},
                      {"light", to_string(o.light)},
-                     {"light_position_mm", vec_json(lighting(o).position_mm)},
-                     {"ambient", lighting(o).ambient},
+                     {"light_position_mm", vec_json(light.position_mm)},
+                     {"ambient", light.ambient},
                      {"haze", o.haze},
                      {"ointment", o.ointment}};
   j["occluders"] = occluders_json(sim.scene.occluders);

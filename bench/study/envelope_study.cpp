@@ -8,7 +8,8 @@
 //
 //   build/bin/facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..]
 //                                    [--diagnose] [--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X]
-//                                    [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points N] [--skin-error] [--retry-advised [N]]
+//                                    [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points N] [--skin-error] [--looks] [--retry-advised
+//                                    [N]]
 //                                    [--advice-margin X] [--mendable RULES] [--depth-mode auto|WxH] [--no-min-z] [CT] > envelope.md
 //
 // --frames F registers each capture from F frames of the still head fused (register_frames; the
@@ -40,6 +41,14 @@
 // (a perfect CT). The three are drawn from the capture's own seed, not from the draw's stream, so a
 // seed's poses, occluders and noise are the same with and without it; the row's last column says
 // them (offset / RMS @ wavelength, mm).
+//
+// --looks gives every capture what the CT does not show (docs/simulator.md, "Hair, cap, ointment,
+// light"), drawn as --skin-error's error from the capture's own seed (another stream: the draw's
+// poses, occluders and noise unchanged): a skin of Fitzpatrick type I-VI (uniform), a lamp (at the
+// lens 25 %, overhead 35 %, to a side 20 %, shadowless 20 %), eyebrows always, a moustache 15 %,
+// a beard with it 20 %, a beard alone 5 % (5-20 mm), the hair black, dark brown or grey
+// (40 / 40 / 20 %), a cap 25 % (blue or green), ointment 30 %, a sterile cover's haze 10 % (0.2-0.4).
+// The row's last column says the look; the summary tabulates the protocol per look.
 //
 // --retry-advised [N] re-captures every capture refused with advice (CaptureAdvice::given: `precision`
 // failed, and no rule before it but AdviceOptions::mendable_rules; verdict/advice.hpp) as its advice
@@ -102,6 +111,7 @@ struct Args {
   bool diagnose = false;
   bool rerun_jackknife = false;
   bool skin_error = false;
+  bool looks = false;
   int retry_advised = 0;  // re-captures at most per capture (--retry-advised [N])
   int frames = 1;
   bool still = false;  // --still: fuse only the leading still frames (StillnessCheck), as `register` does by default
@@ -124,7 +134,7 @@ void choose_depth_mode(const Args& a, SimulateOptions& so) {
 const char* const kUsage =
     "usage: facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..] [--diagnose] "
     "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points "
-    "N] [--skin-error] [--retry-advised [N]] [--advice-margin X] [--mendable RULES] [--depth-mode auto|WxH] [--no-min-z] [CT]";
+    "N] [--skin-error] [--looks] [--retry-advised [N]] [--advice-margin X] [--mendable RULES] [--depth-mode auto|WxH] [--no-min-z] [CT]";
 
 Args parse(int argc, char** argv, RegisterOptions& options) {
   Args a;
@@ -144,6 +154,8 @@ Args parse(int argc, char** argv, RegisterOptions& options) {
       a.rerun_jackknife = true;
     else if (s == "--skin-error")
       a.skin_error = true;
+    else if (s == "--looks")
+      a.looks = true;
     else if (s == "--retry-advised")
       a.retry_advised =
           i + 1 < argc && std::isdigit(static_cast<unsigned char>(argv[i + 1][0])) ? std::clamp(std::atoi(argv[++i]), 1, kMaxRetries) : 1;
@@ -199,13 +211,70 @@ void print_fit(const char* label, const Registration& r, const std::vector<Vec3>
 // of the capture's own seed so that the draw's stream (poses, occluders) is untouched; the
 // simulator's noise and skin field have streams of their own. Portable uniforms, not
 // std::uniform_real_distribution, so a seed draws the same error with any standard library.
+class OwnStream {
+ public:
+  OwnStream(uint64_t capture_seed, uint32_t salt) {
+    std::seed_seq seq{static_cast<uint32_t>(capture_seed), static_cast<uint32_t>(capture_seed >> 32), salt};
+    rng_.seed(seq);
+  }
+  double uniform(double lo, double hi) { return lo + (hi - lo) * static_cast<double>(rng_() >> 11) * (1.0 / 9007199254740992.0); }
+
+ private:
+  std::mt19937_64 rng_;
+};
+
 void draw_skin_error(SimulateOptions& so) {
-  std::seed_seq seq{static_cast<uint32_t>(so.seed), static_cast<uint32_t>(so.seed >> 32), 0x5e77u};
-  std::mt19937_64 rng(seq);
-  auto uniform = [&rng](double lo, double hi) { return lo + (hi - lo) * static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0); };
-  so.skin_offset_mm = uniform(-0.5, 0.5);
-  so.skin_deform_mm = uniform(0.0, 0.3);
-  so.skin_deform_wavelength_mm = uniform(20.0, 60.0);
+  OwnStream u(so.seed, 0x5e77u);
+  so.skin_offset_mm = u.uniform(-0.5, 0.5);
+  so.skin_deform_mm = u.uniform(0.0, 0.3);
+  so.skin_deform_wavelength_mm = u.uniform(20.0, 60.0);
+}
+
+// --looks: what the CT does not show, drawn per capture from a stream of the capture's own seed
+// (as --skin-error; the draw's stream, and so every pose, occluder and noise, untouched), and what
+// the capture's row says of it. The patient's own (skin, hair and its colour, the beard's length,
+// the cap's colour) are fixed here, so that a re-capture (a new simulator seed) shows the same
+// patient; the cap's fit and folds are the simulator's draw, as a re-dressed tube's bend is.
+struct Look {
+  int skin_type = 2;  // Fitzpatrick I..VI
+  std::string hair = "none", text;
+};
+
+// Fitzpatrick I..VI as albedos (the simulator's default is II); every one in the skin locus.
+const Vec3 kSkinTypes[6] = {{236, 196, 170}, {224, 172, 140}, {196, 142, 108}, {160, 110, 80}, {110, 72, 54}, {70, 45, 35}};
+const char* const kSkinTypeNames[6] = {"I", "II", "III", "IV", "V", "VI"};
+
+Look draw_looks(SimulateOptions& so) {
+  OwnStream u(so.seed, 0x100c5u);
+  Look look;
+  look.skin_type = std::min(5, static_cast<int>(u.uniform(0, 6))) + 1;
+  so.skin_colour = kSkinTypes[look.skin_type - 1];
+  const double light = u.uniform(0, 1);  // an OR lamp overhead most often; at the lens, to a side, shadowless
+  so.light = light < 0.25 ? LightKind::kCamera : light < 0.6 ? LightKind::kOverhead : light < 0.8 ? LightKind::kSide : LightKind::kFlat;
+  so.eyebrows = true;
+  const double facial = u.uniform(0, 1), beard_mm = u.uniform(5, 20), hair = u.uniform(0, 1);
+  so.moustache = facial >= 0.6 && facial < 0.95;  // 15 % a moustache, 20 % a beard with it, 5 % a beard alone
+  so.beard = facial >= 0.75;
+  so.beard_mm = so.beard ? beard_mm : 0.0;  // the simulator refuses a length without a beard
+  so.hair_colour = hair < 0.4 ? Vec3(30, 26, 24) : hair < 0.8 ? Vec3(62, 44, 32) : Vec3(150, 146, 140);  // black, dark brown, grey
+  so.cap = u.uniform(0, 1) < 0.25;
+  so.cap_colour = u.uniform(0, 1) < 0.5 ? Vec3(92, 140, 192) : Vec3(96, 152, 124);  // blue or green non-woven
+  so.ointment = u.uniform(0, 1) < 0.3;
+  const double haze = u.uniform(0, 1), haze_level = u.uniform(0.2, 0.4);
+  so.haze = haze < 0.1 ? haze_level : 0.0;  // a sterile cover over the lens, rarely
+  const char* colour = hair < 0.4 ? "black" : hair < 0.8 ? "brown" : "grey";
+  char text[160];
+  if (so.beard)
+    look.hair = so.moustache ? "beard+moustache" : "beard";
+  else if (so.moustache)
+    look.hair = "moustache";
+  char beard[24] = "";
+  if (so.beard) std::snprintf(beard, sizeof beard, " %.0f mm", so.beard_mm);
+  std::snprintf(text, sizeof text, "%s %s brows%s%s%s (%s)%s%s%s", kSkinTypeNames[look.skin_type - 1], to_string(so.light),
+                so.moustache ? "+moustache" : "", so.beard ? "+beard" : "", beard, colour, so.cap ? " cap" : "",
+                so.ointment ? " ointment" : "", so.haze > 0 ? (" haze " + std::to_string(so.haze).substr(0, 4)).c_str() : "");
+  look.text = text;
+  return look;
 }
 
 // The re-captures' noise seeds: apart from every capture's own (seed x 100000 + i).
@@ -226,6 +295,25 @@ struct AdvisedByRule {
   int advised = 0, good = 0;
 };
 
+// --looks: the protocol's outcome over the captures of one look (a skin type, a lamp, ...).
+struct LookTally {
+  int captures = 0, accepted_1_5_to_2 = 0, wrong_accepted = 0;
+  int good_at[kMaxRetries + 2] = {};         // registered with max TRE < 1.5 mm first at the k-th capture
+  std::map<std::string, int> first_refused;  // the first capture's refusals, by rule (or stage)
+};
+
+// The looks a capture counts in: its skin type, lamp, facial hair, and each of cap, ointment,
+// haze; and dark hair on dark skin (V-VI), which the colour cannot tell from the skin.
+std::vector<std::string> look_keys(const Look& look, const SimulateOptions& so) {
+  std::vector<std::string> keys = {"skin " + std::string(kSkinTypeNames[look.skin_type - 1]), std::string("light ") + to_string(so.light),
+                                   "hair " + look.hair, so.cap ? "cap" : "no cap"};
+  if (so.ointment) keys.push_back("ointment");
+  if (so.haze > 0) keys.push_back("haze");
+  if (so.beard && look.skin_type >= 5 && so.hair_colour.x() < 100) keys.push_back("dark beard on skin V-VI");
+  if (!so.cap && !so.beard && so.haze == 0) keys.push_back("no cap, beard or haze");
+  return keys;
+}
+
 }  // namespace
 
 int run(int argc, char** argv) {
@@ -242,8 +330,10 @@ int run(int argc, char** argv) {
   std::mt19937_64 rng(args.seed);
   std::printf(
       "| # | yaw | pitch | roll | mm | occluders | noise | path | verdict | TRE mean / max (mm) | TRE spread (mm) | noise scale | s | skin "
-      "error (mm) |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "error (mm) |%s\n",
+      args.looks ? " looks |" : "");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|%s\n", args.looks ? "---|" : "");
+  std::map<std::string, LookTally> by_look;
   Group all, by[study::kOccluderLevels][2];
   std::map<std::string, Group> by_mode;  // the first captures, by the depth mode they recorded in
   Retries retries[kMaxRetries];
@@ -260,6 +350,7 @@ int run(int argc, char** argv) {
     so.frames = args.frames;
     so.static_noise_share = args.static_share;
     if (args.skin_error) draw_skin_error(so);
+    const Look look = args.looks ? draw_looks(so) : Look{};
     choose_depth_mode(args, so);
     if (!args.only.empty() && std::find(args.only.begin(), args.only.end(), i) == args.only.end()) continue;
     Simulation sim;
@@ -294,11 +385,11 @@ int run(int argc, char** argv) {
     if (args.skin_error)
       std::snprintf(skin_error, sizeof skin_error, "%+.2f / %.2f @ %.0f", so.skin_offset_mm, so.skin_deform_mm,
                     so.skin_deform_wavelength_mm);
-    std::printf("| %d | %+.0f | %+.0f | %+.0f | %.0f | %s%s | %.0fx | %s | %s | %s | %.2f | %.2f | %.2f | %s |\n", i, so.yaw_deg,
+    std::printf("| %d | %+.0f | %+.0f | %+.0f | %.0f | %s%s | %.0fx | %s | %s | %s | %.2f | %.2f | %.2f | %s |%s\n", i, so.yaw_deg,
                 so.pitch_deg, so.roll_deg, so.distance_mm, study::kOccluders[level],
                 so.tube ? (std::string(" (") + to_string(so.tube_side) + ")").c_str() : "", so.noise,
                 r.camera_landmarks.path.empty() ? "-" : r.camera_landmarks.path.c_str(), verdict.c_str(), tre, r.evidence.tre_spread_mm,
-                r.noise.scale, seconds.back(), skin_error);
+                r.noise.scale, seconds.back(), skin_error, args.looks ? (" " + look.text + " |").c_str() : "");
     if (args.diagnose && has_fine) {
       // Fine from the TRUE pose is the "fit truth" line below (register_frames with given_pose):
       // one oracle fit per capture, not two.
@@ -343,6 +434,8 @@ int run(int argc, char** argv) {
     // The protocol: a refusal with advice is re-captured as it says, the re-capture's own refusal
     // with advice again, up to --retry-advised re-captures.
     good_within[1] += r.ok && t.max_mm < 1.5;
+    int good_at = r.ok && t.max_mm < 1.5 ? 1 : 0;  // the capture of the protocol that registered < 1.5 mm (0: none)
+    double worst_accepted_mm = r.ok ? t.max_mm : 0;
     const study::Scored* last = &scored;
     study::Scored again_scored;
     SimulateOptions again = so;
@@ -391,11 +484,22 @@ int run(int argc, char** argv) {
           again_scored.has_fine ? std::to_string(again_scored.tre.max_mm).c_str() : "-", r2.noise.frames, r2.evidence.face_points,
           face_points_was, r2.evidence.overlap, overlap_was, depth_mode_text(again.depth_mode).c_str(), depth_mode_text(mode_was).c_str());
       if (args.diagnose && !r2.ok) std::printf("|   | retry %s why: %s |\n", label.c_str(), r2.reason.c_str());
+      if (r2.ok) worst_accepted_mm = std::max(worst_accepted_mm, again_scored.tre.max_mm);
       if (good2) {
         good_within[attempt + 2] += 1;
+        good_at = attempt + 2;
         ++advised_by_rule[r.rule].good;
       }
     }
+    if (args.looks)
+      for (const std::string& key : look_keys(look, so)) {
+        LookTally& lt = by_look[key];
+        ++lt.captures;
+        ++lt.good_at[good_at];
+        lt.accepted_1_5_to_2 += worst_accepted_mm >= 1.5 && worst_accepted_mm < 2.0;
+        lt.wrong_accepted += worst_accepted_mm >= 2.0;
+        if (!r.ok) ++lt.first_refused[scored.outcome()];
+      }
     std::fflush(stdout);
   }
 
@@ -456,6 +560,33 @@ int run(int argc, char** argv) {
           "< 1.5 mm %d of %d (%.1f %%)%s\n",
           k, good, all.captures, all.captures ? 100.0 * good / all.captures : 0.0,
           k == args.retry_advised + 1 ? (", accepted with max TRE >= 2 mm " + std::to_string(wrong) + ".").c_str() : ".");
+    }
+  }
+  if (args.looks) {
+    std::printf(
+        "\nBy look (--looks; a capture counts in each of its looks; the protocol as above, within 1 / 2 / %d captures; accepted: "
+        "the worst accepted fit of the capture's protocol):\n\n",
+        args.retry_advised + 1);
+    std::printf(
+        "| look | captures | one capture < 1.5 mm | within 2 | within %d | accepted 1.5-2 mm | accepted >= 2 mm | first capture refused by "
+        "|\n",
+        args.retry_advised + 1);
+    std::printf("|---|---|---|---|---|---|---|---|\n");
+    for (const auto& [key, lt] : by_look) {
+      int within[3] = {lt.good_at[1], 0, 0};
+      within[1] = within[0] + (args.retry_advised >= 1 ? lt.good_at[2] : 0);
+      within[2] = within[0];
+      for (int k = 2; k <= args.retry_advised + 1; ++k) within[2] += lt.good_at[k];
+      std::string refused;
+      for (const auto& [rule, c] : lt.first_refused) refused += (refused.empty() ? "" : ", ") + rule + " " + std::to_string(c);
+      auto share = [&lt](int c) {
+        char text[32];
+        std::snprintf(text, sizeof text, "%d (%.0f %%)", c, lt.captures ? 100.0 * c / lt.captures : 0.0);
+        return std::string(text);
+      };
+      std::printf("| %s | %d | %s | %s | %s | %d | %d | %s |\n", key.c_str(), lt.captures, share(within[0]).c_str(),
+                  share(within[1]).c_str(), share(within[2]).c_str(), lt.accepted_1_5_to_2, lt.wrong_accepted,
+                  refused.empty() ? "-" : refused.c_str());
     }
   }
   return all.wrong_accepted == 0 && pct >= 95.0 ? 0 : 1;
