@@ -31,6 +31,7 @@ TEST(RegisterCap, TheCapIsNotTakenForTheSkinsColour) {
   const SkinColour colour = forehead_skin_colour(s.model, cap, points, sim.scene.pose.ct_to_camera);
   ASSERT_TRUE(colour.valid);
   const double skin_r = 224.0 / (224 + 172 + 140), cap_r = 92.0 / (92 + 140 + 192);
+  EXPECT_TRUE(colour.from_face);                // the forehead was not skin-coloured
   EXPECT_NEAR(colour.chroma[0], skin_r, 0.01);  // the skin's chromaticity, not the cap's (0.217)
   EXPECT_GT(std::abs(colour.chroma[0] - cap_r), 0.15);
   // The crop leaves the cap out: its points are not fitted as the forehead.
@@ -69,6 +70,43 @@ TEST(RegisterCap, CappedFacesRegisterFromTenStillFrames) {
     EXPECT_TRUE(r.ok) << test::describe(d) << ": " << r.reason;
     EXPECT_LT(tre.max_mm, 0.6) << test::describe(d);
   }
+}
+
+// A capped face far and noisy is refused by `precision` with advice: the advice says the forehead
+// is covered (what the envelope's capped faces lose most: docs/benchmarks.md, "The envelope on faces
+// the CT does not show"), and registration.json's advice says forehead_covered; the same capture
+// bare does not say it.
+TEST(RegisterCap, TheAdviceSaysTheForeheadIsCovered) {
+  const auto& s = test::sample_model();
+  const auto& ct = test::prepared_ct();
+  double precision_mm[2] = {0, 0};  // capped, bare
+  for (const bool capped : {true, false}) {
+    SimulateOptions so = test::dressed(test::Dress{30, 10, 0, 680}, 41);
+    so.noise = 2.0;
+    so.frames = 10;
+    so.cap = capped;
+    so.cap_colour = Vec3(96, 152, 124);
+    const Simulation sim = simulate(ct.skin, so);
+    const Registration r = register_frames(s.model, sim.frames, s.detector);
+    const TreStats tre = compute_tre(ct.tre_targets, r.fine.ct_to_camera, sim.scene.pose.ct_to_camera);
+    std::printf("%s at 680 mm, 2x: %s, rule %s, precision %.2f mm, max TRE %.2f mm\n", capped ? "capped" : "bare", r.ok ? "ok" : "refused",
+                r.rule.c_str(), r.evidence.precision_spread_mm, tre.max_mm);
+    precision_mm[capped ? 0 : 1] = r.evidence.precision_spread_mm;
+    EXPECT_EQ(r.skin_colour.from_face, capped);
+    const bool says = r.reason.find("the forehead is covered") != std::string::npos;
+    if (capped) {
+      ASSERT_FALSE(r.ok);
+      EXPECT_EQ(r.rule, "precision");
+      EXPECT_TRUE(r.advice.given);
+      EXPECT_TRUE(r.advice.forehead_covered);
+      EXPECT_TRUE(says) << r.reason;
+    } else {
+      EXPECT_FALSE(r.advice.forehead_covered);
+      EXPECT_FALSE(says) << r.reason;
+    }
+  }
+  // What the cap costs at this pose: 1.12 mm against 0.77 mm bare (the noise and pose the same).
+  EXPECT_GT(precision_mm[0], 1.3 * precision_mm[1]);
 }
 
 }  // namespace

@@ -19,7 +19,8 @@ nlohmann::json advice_json(const CaptureAdvice& a) {
       {"nearest_face_depth_mm", a.nearest_mm},
       {"nearest_set_by", a.nearest_by_frame ? "colour_frame" : "sensor"},
       {"frames_fused", a.frames},
-      {"face_relief_mm", a.relief_mm},  // the face's median depth minus its nearest point's
+      {"face_relief_mm", a.relief_mm},           // the face's median depth minus its nearest point's
+      {"forehead_covered", a.forehead_covered},  // its colour not the skin's: the skin colour was learned from the face
       {"note",
        "predicted from this capture's own measured noise, predicted spread and misfit factor (docs/verdict.md, \"Advice\"): the "
        "spread `precision` tests at other distances of the camera along its axis (the sensor noise ~ z^2, the independent noise "

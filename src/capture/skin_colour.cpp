@@ -79,14 +79,20 @@ bool in_skin_locus(const Colour& c) {
 }
 
 // The reference's colours are smoothed where they are, not over the whole frame.
-SkinColour learn_from(const Capture& cap, const std::vector<Eigen::Vector2i>& reference, bool locus_only, const SkinColourOptions& o) {
+// `in_locus` (optional): how many of the reference's bright enough pixels lie in the skin locus.
+SkinColour learn_from(const Capture& cap, const std::vector<Eigen::Vector2i>& reference, bool locus_only, const SkinColourOptions& o,
+                      size_t* in_locus = nullptr) {
   SkinColour s;
+  if (in_locus) *in_locus = 0;
   if (cap.color.empty()) return s;
   const double step = depth_step(cap, o.same_surface_mm);
   std::vector<Colour> colours;
   for (const auto& p : reference) {
     const Colour c = surface_mean_at(cap, p.x(), p.y(), o.smooth_radius_px, step);
-    if (intensity(c) >= o.min_intensity && (!locus_only || in_skin_locus(c))) colours.push_back(c);
+    if (intensity(c) < o.min_intensity) continue;
+    const bool locus = (locus_only || in_locus) && in_skin_locus(c);
+    if (in_locus) *in_locus += locus;
+    if (!locus_only || locus) colours.push_back(c);
   }
   s.reference_pixels = colours.size();
   if (colours.size() < o.min_reference_pixels) return s;
@@ -106,8 +112,9 @@ SkinColour learn_from(const Capture& cap, const std::vector<Eigen::Vector2i>& re
 
 }  // namespace
 
-SkinColour learn_skin_colour(const Capture& cap, const std::vector<Eigen::Vector2i>& reference, const SkinColourOptions& o) {
-  return learn_from(cap, reference, false, o);
+SkinColour learn_skin_colour(const Capture& cap, const std::vector<Eigen::Vector2i>& reference, const SkinColourOptions& o,
+                             size_t* in_locus_pixels) {
+  return learn_from(cap, reference, false, o, in_locus_pixels);
 }
 
 SkinColour learn_skin_colour_in_locus(const Capture& cap, const std::vector<Eigen::Vector2i>& candidates, const SkinColourOptions& o) {

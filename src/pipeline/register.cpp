@@ -239,6 +239,7 @@ void crop_fine_verdict(const CtModel& model, const Capture& cap, const std::vect
       reg.advice = advise_capture(reg.evidence, reg.noise, o.verdict, in_frame, o.advice);
     }
     reg.advice.given = given;
+    reg.advice.forehead_covered = reg.skin_colour.from_face;
   }
   reg.timing.verdict_s += since(t);
   reg.rule = v.rule;

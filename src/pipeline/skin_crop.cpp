@@ -14,13 +14,15 @@ SkinColour forehead_skin_colour(const CtModel& model, const Capture& cap, const 
     if (forehead.contains(q)) reference.push_back(nearest_pixel(cap.camera, p));
     if (model.region.contains(q)) face.push_back(nearest_pixel(cap.camera, p));
   }
-  const SkinColour colour = learn_skin_colour(cap, reference, o);
+  size_t in_locus = 0;
+  const SkinColour colour = learn_skin_colour(cap, reference, o, &in_locus);
   // A forehead that is not skin-coloured is covered (a surgical cap, a drape over the head): its
   // colour would make the skin itself "not skin". Then the face's pixels in the skin locus teach
   // the skin's colour, as the surface search learns it (register.cpp), and the cover is left out.
-  const SkinColour in_locus = learn_skin_colour_in_locus(cap, reference, o);
-  if (2 * in_locus.reference_pixels >= colour.reference_pixels) return colour;
-  return learn_skin_colour_in_locus(cap, face, o);
+  if (2 * in_locus >= colour.reference_pixels) return colour;
+  SkinColour from_face = learn_skin_colour_in_locus(cap, face, o);
+  from_face.from_face = true;
+  return from_face;
 }
 
 FaceCrop crop_skin_face(const CtModel& model, const Capture& cap, const std::vector<Vec3>& points, const Rigid& ct_to_camera,

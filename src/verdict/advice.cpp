@@ -285,6 +285,9 @@ std::string advice_sentence(const CaptureAdvice& a) {
   } else if (a.frames <= 1) {
     s += "; fusing a burst of still frames helps by as much of the noise as changes from frame to frame (not measurable on one frame)";
   }
+  if (a.forehead_covered)
+    s += "; the forehead is covered (its colour is not the skin's: a cap or a drape over it, or a haze over the lens), and the fit "
+         "lacks the forehead the pose leans on most: uncover it (the cap's edge above the hairline) before re-capturing, if you can";
   return s;
 }
 

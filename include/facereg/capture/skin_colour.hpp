@@ -46,10 +46,17 @@ struct SkinColour {
   double spread = 0;             ///< 1.4826 x median distance of the reference to it
   double intensity = 0;          ///< median r + g + b of the reference
   size_t reference_pixels = 0;
+  /// Learned from the face's pixels in the skin locus, not from the reference the caller named:
+  /// that reference was not skin-coloured (forehead_skin_colour: a cap or a drape over the
+  /// forehead, or a haze over the lens moving the skin out of the locus).
+  bool from_face = false;
 };
 
-/// The skin colour of `reference` pixels (x, y) of the colour frame.
-SkinColour learn_skin_colour(const Capture& capture, const std::vector<Eigen::Vector2i>& reference, const SkinColourOptions& options = {});
+/// The skin colour of `reference` pixels (x, y) of the colour frame. `in_locus_pixels` (optional):
+/// receives how many of the pixels it learned from lie in the skin locus (below), the count
+/// learn_skin_colour_in_locus of the same pixels would learn from, without learning twice.
+SkinColour learn_skin_colour(const Capture& capture, const std::vector<Eigen::Vector2i>& reference, const SkinColourOptions& options = {},
+                             size_t* in_locus_pixels = nullptr);
 
 /// The skin colour learned without knowing where the forehead is (the surface search has no pose
 /// yet): from those of the `candidates` pixels whose colour lies in a skin locus -- the region of

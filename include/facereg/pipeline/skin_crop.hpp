@@ -14,7 +14,8 @@ namespace facereg {
 
 /// The skin colour of the forehead `ct_to_camera` points at (no tape, pad or drape covers it):
 /// learned from the colour pixels of those `points` (camera mm) that map into the CT face
-/// frame's forehead region (forehead_region).
+/// frame's forehead region (forehead_region). A forehead whose pixels mostly lie outside the skin
+/// locus is covered: then the face's pixels in the locus teach it (SkinColour::from_face).
 SkinColour forehead_skin_colour(const CtModel& model, const Capture& capture, const std::vector<Vec3>& points, const Rigid& ct_to_camera,
                                 const SkinColourOptions& options = {});
 

@@ -126,6 +126,11 @@ struct CaptureAdvice {
   int frames_needed = 0;
   int max_frames = 0;                     ///< AdviceOptions::max_frames (or the capture's count when more)
   double predicted_at_max_frames_mm = 0;  ///< with max_frames fused (0 when the static share is not measured)
+  /// The forehead was not skin-coloured (SkinColour::from_face: a cap or a drape over it, or a haze
+  /// over the lens), set by the caller: the sentence says so, for no distance gives the pose the
+  /// forehead it leans on most (facereg_envelope_study --looks: within two captures 45 % of capped
+  /// faces registered, 87 % of the rest; docs/benchmarks.md, "The envelope on faces the CT does not show").
+  bool forehead_covered = false;
 };
 
 /// The spread `precision` would test if the same face were captured with its median depth at
