@@ -46,8 +46,14 @@ std::string fixed(double v, int decimals) {
 int main(int argc, char** argv) {
   CLI::App app{"facereg: register a face RGB-D capture to the patient's CT"};
   app.require_subcommand(1);
-  // A usage error is one line, as every other error (CLI11's default adds a second about --help).
-  app.failure_message([](const CLI::App*, const CLI::Error& e) { return "facereg: " + std::string(e.what()) + " (see --help)\n"; });
+  // A usage error is one line, as every other error (CLI11's default adds a second about --help),
+  // and names the subcommand as the others do ("facereg simulate: ..."): CLI11 lists a subcommand
+  // as parsed before it parses its options, so the one whose option failed is known here.
+  app.failure_message([](const CLI::App* a, const CLI::Error& e) {
+    const auto used = a->get_subcommands();
+    const std::string who = used.empty() ? "facereg" : "facereg " + used.front()->get_name();
+    return who + ": " + std::string(e.what()) + " (see --help)\n";
+  });
   facereg::cli::Runner run;
   facereg::cli::add_ct_face(app, run);
   facereg::cli::add_simulate(app, run);
