@@ -33,6 +33,8 @@ facereg_study(variation_study)
 
 # The D415's depth scale error and ring (issue 8, docs/verdict.md): biased captures against the truth.
 facereg_study(depth_bias_study)
+# Depth edges, the real D435 recording against the simulator's (docs/simulator.md, "Depth edges").
+facereg_study(edge_study)
 # Is `precision`'s predicted spread calibrated (docs/verdict.md)? Repeated noise draws at fixed poses; a class of seeds.
 # Its poses are the tests' (test::dressed): a class here is the same captures as a test's of those seeds.
 facereg_study(calibration_study)

@@ -254,6 +254,8 @@ int run_simulate(SimulateArgs& a) {
                      {"grazing_invalid_deg", o.grazing_invalid_deg},
                      {"grazing_noise_cap", o.grazing_noise_cap},
                      {"halo_px", o.halo_px},
+                     {"edge_mixing", o.edge_mixing},
+                     {"edge_band_px", o.edge_band_px},
                      {"background_gap_mm", o.background_gap_mm},
                      {"color_noise_dn", o.color_noise_dn},
                      {"skin_colour", vec_json(o.skin_colour)},
@@ -404,6 +406,12 @@ void add_simulate(CLI::App& app, Runner& run) {
       ->capture_default_str();
   cmd->add_flag_function(
       "--no-min-z", [&o](int64_t) { o.clip_min_z = false; }, "Depth at any range: no Min-Z holes (the simulator before session 13)");
+  cmd->add_option("--edge-mixing", o.edge_mixing,
+                  "Share of the band at depth edges given a depth between the two surfaces, the rest holes (0..1; docs/simulator.md)")
+      ->capture_default_str();
+  cmd->add_option("--edge-band", o.edge_band_px, "That band's radius in the depth mode's pixels")->capture_default_str();
+  cmd->add_flag_function(
+      "--no-edge-mixing", [&o](int64_t) { o.edge_mixing = 0; }, "Edge bands all holes, halo_px wide (the simulator before session 14)");
   cmd->add_option("--depth-fx", args->bag_options.depth_fx,
                   "Bag: depth camera focal length, px (default: the depth mode's, 1004.7 px at 1280x720)");
   cmd->callback([&run, args] { run = [args] { return guarded("simulate", [args] { return run_simulate(*args); }); }; });

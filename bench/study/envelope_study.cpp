@@ -9,7 +9,8 @@
 //   build/bin/facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..]
 //                                    [--diagnose] [--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X]
 //                                    [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points N] [--skin-error] [--retry-advised [N]]
-//                                    [--advice-margin X] [--mendable RULES] [--depth-mode auto|WxH] [--no-min-z] [CT] > envelope.md
+//                                    [--advice-margin X] [--mendable RULES] [--depth-mode auto|WxH] [--no-min-z] [--no-edge-mixing] [CT] >
+//                                    envelope.md
 //
 // --frames F registers each capture from F frames of the still head fused (register_frames; the
 // time per capture then includes the fusing); --static-share the share of the depth noise variance
@@ -58,6 +59,7 @@
 // 10 mm beyond its Min-Z (choose_user_depth_mode) (439 mm), else 848x480 (Min-Z 291 mm, 1.51 x the noise); WxH: that
 // mode for every capture. A re-capture records in the mode its advice says (CaptureAdvice::depth_mode).
 // --no-min-z: depth at any range, the 1280x720 envelope before session 13 (the mode 1280x720).
+// --no-edge-mixing: the depth edges' bands all holes, no mixed pixels (the simulator before session 14).
 //
 // CT: the head (default the sample CT); any volume `register --ct` takes, e.g. the T1 MRI of
 // ../shared/data/mri, is simulated from its own skin and registered against its own model with its
@@ -113,10 +115,12 @@ struct Args {
   bool auto_mode = true;  // --depth-mode auto; else `mode` for every capture
   DepthMode mode;
   bool min_z = true;
+  double edge_mixing = SimulateOptions{}.edge_mixing;  // --no-edge-mixing: 0
 };
 
 void choose_depth_mode(const Args& a, SimulateOptions& so) {
   so.clip_min_z = a.min_z;
+  so.edge_mixing = a.edge_mixing;
   so.depth_mode = a.mode;
   if (a.auto_mode && a.min_z) choose_user_depth_mode(so);
 }
@@ -124,7 +128,8 @@ void choose_depth_mode(const Args& a, SimulateOptions& so) {
 const char* const kUsage =
     "usage: facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..] [--diagnose] "
     "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points "
-    "N] [--skin-error] [--retry-advised [N]] [--advice-margin X] [--mendable RULES] [--depth-mode auto|WxH] [--no-min-z] [CT]";
+    "N] [--skin-error] [--retry-advised [N]] [--advice-margin X] [--mendable RULES] [--depth-mode auto|WxH] [--no-min-z] "
+    "[--no-edge-mixing] [CT]";
 
 Args parse(int argc, char** argv, RegisterOptions& options) {
   Args a;
@@ -161,7 +166,9 @@ Args parse(int argc, char** argv, RegisterOptions& options) {
     } else if (s == "--no-min-z") {
       a.min_z = false;
       a.auto_mode = false;  // 1280x720 unless --depth-mode says another
-    } else if (s == "--save" && i + 1 < argc)
+    } else if (s == "--no-edge-mixing")
+      a.edge_mixing = 0;  // edge bands all holes: the simulator before session 14
+    else if (s == "--save" && i + 1 < argc)
       a.save = argv[++i];
     else if (s == "--only" && i + 1 < argc)
       a.only = study::parse_index_list(argv[++i]);

@@ -31,6 +31,7 @@ PinholeCamera d415_color_camera(int width, int height) {
 }
 
 double simulated_depth_focal_px(const SimulateOptions& o) { return depth_mode_focal_px(o.depth_mode, o.depth_focal_px); }
+double depth_mode_px_in_camera(const PinholeCamera& cam, const SimulateOptions& o) { return cam.fx / simulated_depth_focal_px(o); }
 
 double simulated_min_z_mm(const SimulateOptions& o) {
   return o.clip_min_z ? depth_min_z_mm(simulated_depth_focal_px(o), o.depth_mode.disparity_shift_px, o.baseline_mm) : 0.0;
@@ -61,6 +62,8 @@ void validate(const SimulateOptions& o) {
   if (!depth_mode_in_range(o.depth_mode)) bad("--depth-mode must be 16..4096 px each way");
   if (!(o.depth_mode.disparity_shift_px >= 0 && o.depth_mode.disparity_shift_px <= 512)) bad("--disparity-shift must be 0..512 px");
   if (!(o.stereo_window_px >= 1 && o.stereo_window_px <= 31)) bad("--stereo-window must be 1..31 px");
+  if (!(o.edge_mixing >= 0 && o.edge_mixing <= 1)) bad("--edge-mixing must be 0..1");
+  if (!(o.edge_band_px >= 0.5 && o.edge_band_px <= 10)) bad("--edge-band must be 0.5..10 px");
   if (!(o.static_noise_share >= 0 && o.static_noise_share <= 1)) bad("--static-noise-share must be 0..1");
   if (!(std::abs(o.skin_offset_mm) <= 5)) bad("--skin-offset must be -5..5 mm");
   if (!(o.skin_deform_mm >= 0 && o.skin_deform_mm <= 5)) bad("--skin-deform must be 0..5 mm");

@@ -1,10 +1,11 @@
 // The noise-free scene: skin and occluders rendered exactly, a drape plane behind, and the pixels a
-// D415 can never measure (grazing incidence, stereo occlusion shadow, discontinuity halo).
+// D415 can never measure (grazing incidence, stereo occlusion shadow, the edge band's holes).
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
 
+#include "edge_mixing.hpp"
 #include "facereg/core/error.hpp"
 #include "facereg/simulate/simulate.hpp"
 
@@ -35,27 +36,6 @@ void mark_occlusion_shadow(const Image<float>& depth, double f_px, double baseli
       min_right = std::min(min_right, r);
     }
   }
-}
-
-// Marks a band of `radius` px around depth jumps: stereo windows straddling an edge mix two
-// depths and the D415's left-right check drops them.
-void mark_edge_halo(const Image<float>& depth, double radius, Image<uint8_t>& invalid) {
-  const int w = depth.width, h = depth.height;
-  Image<uint8_t> jump(w, h, 0);
-  auto is_jump = [](double a, double b) { return std::abs(a - b) > std::max(8.0, 0.02 * std::min(a, b)); };
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      if (x + 1 < w && is_jump(depth(x, y), depth(x + 1, y))) jump(x, y) = jump(x + 1, y) = 1;
-      if (y + 1 < h && is_jump(depth(x, y), depth(x, y + 1))) jump(x, y) = jump(x, y + 1) = 1;
-    }
-  const int r = static_cast<int>(std::floor(radius));
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      if (!jump(x, y)) continue;
-      for (int dy = -r; dy <= r; ++dy)
-        for (int dx = -r; dx <= r; ++dx)
-          if (dx * dx + dy * dy <= radius * radius && depth.contains(x + dx, y + dy)) invalid(x + dx, y + dy) = 1;
-    }
 }
 
 }  // namespace
@@ -130,7 +110,7 @@ SimulatedScene render_scene(const Mesh& skin, const SimulateOptions& o) {
     }
   // Disparity in colour pixels: depth is aligned to colour, so the shadow is sized for its focal length.
   mark_occlusion_shadow(s.depth, cam.fx, o.baseline_mm, s.invalid);
-  mark_edge_halo(s.depth, o.halo_px, s.invalid);
+  mark_depth_edges(s, o);  // holes and mixed depths around depth jumps
   const Lighting light = lighting(o);
   if (light.shadows) s.shadow = cast_shadows(scene, s.pose.ct_to_camera, cam, s.depth, s.label, light.position_mm);
   if (o.ointment) {

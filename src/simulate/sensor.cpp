@@ -4,7 +4,9 @@
 #include <cmath>
 #include <random>
 
+#include "edge_mixing.hpp"
 #include "facereg/simulate/simulate.hpp"
+#include "random_streams.hpp"
 
 namespace facereg {
 namespace {
@@ -25,7 +27,7 @@ class Normal {
     have_ = true;
     return r * std::cos(2 * M_PI * u2);
   }
-  double uniform_open() { return (static_cast<double>(rng_() >> 11) + 0.5) * (1.0 / 9007199254740992.0); }  // (0, 1)
+  double uniform_open() { return sim_random::uniform_open(rng_); }
 
  private:
   std::mt19937_64& rng_;
@@ -68,13 +70,10 @@ Image<float> correlated_field(int w, int h, double sigma_px, Normal& normal) {
 
 uint8_t to_dn(double v) { return static_cast<uint8_t>(std::clamp(std::lround(v), 0L, 255L)); }
 
-// The random stream of one (seed, frame), or with another tag one of a capture's own (the static
-// noise): any frame can be regenerated alone.
-std::mt19937_64 stream(uint64_t seed, uint32_t index, uint32_t tag) {
-  std::seed_seq seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32), index, tag};
-  return std::mt19937_64(seq);
-}
-constexpr uint32_t kFrameTag = 0x0d415u, kStaticTag = 0x57a71cu, kShineTag = 0x5a1bu;
+using sim_random::kFrameTag;
+using sim_random::kShineTag;
+using sim_random::kStaticTag;
+using sim_random::stream;
 
 // Ointment and tear film are mirrors to the projector (it sits beside the lens): where the surface
 // faces the camera its dots come back saturated or not at all, so the D415 matches nothing (a hole)
@@ -86,7 +85,7 @@ double specular_lobe(double cos_view) { return std::pow(std::max(0.0, cos_view),
 // The noise correlation length is the matching window, converted from the depth mode's pixels to
 // the rendered camera's by the ratio of focal lengths; FWHM = window -> sigma = window / 2.355.
 double noise_sigma_px(const PinholeCamera& cam, const SimulateOptions& o) {
-  return std::max(0.5, o.stereo_window_px / 2.355 * cam.fx / simulated_depth_focal_px(o));
+  return std::max(0.5, o.stereo_window_px / 2.355 * depth_mode_px_in_camera(cam, o));
 }
 
 // own = sqrt(share) * shared + sqrt(1 - share) * own: unit variance stays unit variance.
@@ -165,14 +164,17 @@ Capture simulate_frame(const SimulatedScene& s, const SimulateOptions& o, int fr
   const HairLayout& hair = s.occluders.hair;
   std::mt19937_64 shine_rng = stream(o.seed, static_cast<uint32_t>(frame), kShineTag);  // its own: the other draws stay aligned
   Normal shine(shine_rng);
+  const Image<float> mixed = mixed_depth_of_frame(s, o, frame);  // its own stream too
+  const double min_z = simulated_min_z_mm(o);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       const bool on_hair = s.label(x, y) == static_cast<uint8_t>(SceneLabel::kHair);
       const bool drop = normal.uniform_open() < (on_hair ? std::max(o.dropout, hair.dropout) : o.dropout);  // drawn for every pixel
       const bool shiny = !s.ointment.empty() && s.ointment(x, y);
       const double shine_u = shiny ? shine.uniform_open() : 1, shine_v = shiny ? shine.uniform_open() : 1;
-      if (s.invalid(x, y) || drop) continue;
-      const double z = s.depth(x, y);
+      if (s.invalid(x, y) || drop || mixed(x, y) < 0) continue;
+      const double z = mixed(x, y) > 0 ? mixed(x, y) : s.depth(x, y);
+      if (z < min_z) continue;  // a mixed depth nearer than Min-Z: beyond the search range too
       const double z_seen = biased ? z * depth_error_factor(cam, o, x, y) : z;  // the sensor's error; the noise is z's
       const Vec3 ray = cam.unproject(x, y, 1.0).normalized();
       const double cos_inc = std::max(1e-6, -static_cast<double>(s.normal(x, y).cast<double>().dot(ray)));

@@ -109,9 +109,16 @@ struct SimulateOptions {
   bool clip_min_z = true;             ///< false: depth at any range (the simulator before session 13)
   double grazing_invalid_deg = 78.0;  ///< incidence beyond this: no depth
   double grazing_noise_cap = 3.0;     ///< noise grows as 1/cos(incidence), at most this factor
-  double halo_px = 2.0;               ///< invalid band around depth discontinuities (colour px)
-  double background_gap_mm = 30.0;    ///< drape plane this far behind the farthest skin point
-  double color_noise_dn = 2.0;        ///< colour sensor noise, 8-bit DN RMS
+  double halo_px = 2.0;               ///< with edge_mixing 0: the invalid band around depth discontinuities (colour px)
+  /// Depth discontinuities as the D4 returns them (docs/simulator.md, "Depth edges", measured on a
+  /// real D435 recording): a band of edge_band_px (the depth mode's pixels) around every jump, of
+  /// which this share gets a depth between the two surfaces (t uniform from the near one to the far
+  /// one, mostly the same in every frame) and the rest none. 0 = the band all holes, halo_px colour
+  /// px wide (the simulator before session 14).
+  double edge_mixing = 0.37;
+  double edge_band_px = 1.5;
+  double background_gap_mm = 30.0;  ///< drape plane this far behind the farthest skin point
+  double color_noise_dn = 2.0;      ///< colour sensor noise, 8-bit DN RMS
 
   /// The head moved in the camera frame after the pose above (simulate --motion, motion.hpp):
   /// ct_to_camera = head_motion * the pose of yaw/pitch/roll/distance. The drape plane behind the
@@ -131,6 +138,9 @@ PinholeCamera d415_color_camera(int width, int height);
 
 /// The depth imagers' focal length (px) in options.depth_mode (depth_focal_px is the native one's).
 double simulated_depth_focal_px(const SimulateOptions& options);
+/// One pixel of the depth mode in `camera`'s pixels (its fx over the mode's focal length): what
+/// the matching window's reach (noise correlation, edge band) spans in the rendered image.
+double depth_mode_px_in_camera(const PinholeCamera& camera, const SimulateOptions& options);
 /// The nearest depth (mm) the depth mode sees: 0 when options.clip_min_z is off.
 double simulated_min_z_mm(const SimulateOptions& options);
 
@@ -169,6 +179,13 @@ Mesh patient_skin(const Mesh& ct_skin, const SimulateOptions& options);
 Mesh warp_head(const Mesh& skin, const Vec3& centre, const Vec3& scale, const std::vector<Vec3>& bump_centres = {}, double bump_mm = 0,
                double bump_radius_mm = 12);
 
+/// A pixel at a depth edge the matcher gives a depth between the surfaces (edge_mixing).
+struct MixedPixel {
+  int index = 0;                  ///< y * width + x
+  float near_mm = 0, far_mm = 0;  ///< the two surfaces' depths around it
+  float t = 0;                    ///< depth = near + t (far - near) in frame 0
+};
+
 /// The noise-free truth every frame of a simulation shares.
 struct SimulatedScene {
   PinholeCamera camera;
@@ -178,10 +195,11 @@ struct SimulatedScene {
   Image<Vec3f> normal;     ///< unit normal in the camera frame, toward the camera side of the surface
   Image<uint8_t> invalid;  ///< 1 = no depth in any frame: grazing, stereo occlusion shadow, edge halo, nearer than Min-Z
   double background_z_mm = 0;
-  OccluderLayout occluders;  ///< every occluder parameter used
-  Image<float> noise_gain;   ///< per-pixel depth noise multiplier (the noise texture)
-  Image<uint8_t> shadow;     ///< 1 = the lamp's shadow (empty: no shadows cast)
-  Image<uint8_t> ointment;   ///< 1 = shiny skin (empty: none)
+  OccluderLayout occluders;       ///< every occluder parameter used
+  Image<float> noise_gain;        ///< per-pixel depth noise multiplier (the noise texture)
+  Image<uint8_t> shadow;          ///< 1 = the lamp's shadow (empty: no shadows cast)
+  Image<uint8_t> ointment;        ///< 1 = shiny skin (empty: none)
+  std::vector<MixedPixel> mixed;  ///< the edge band's pixels with a mixed depth (valid in `invalid`)
   /// The static part of the depth noise (unit variance per pixel, correlated over the matching
   /// window), shared by every frame (static_depth_noise); empty = simulate_frame draws it itself.
   Image<float> static_noise;
