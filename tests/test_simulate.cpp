@@ -13,6 +13,7 @@
 #include "facereg/capture/capture.hpp"
 #include "facereg/core/error.hpp"
 #include "facereg/face/ct_face.hpp"
+#include "facereg/simulate/mixed_pixels.hpp"
 #include "facereg/simulate/simulate.hpp"
 #include "facereg/skin/skin.hpp"
 #include "facereg/volume/read_volume.hpp"
@@ -166,9 +167,11 @@ TEST(Simulate, FaceNearerThanMinZLosesItsNose) {
   unclipped.clip_min_z = false;
   const Simulation all = simulate(sample_skin(), unclipped);
   int near = 0, near_with_depth = 0, near_unclipped = 0, beyond = 0, beyond_same = 0;
+  // A mixed pixel (the edge band) may lie nearer than Min-Z where its surfaces do not: not counted.
+  const Image<uint8_t> mixed = mixed_mask(sim.scene);
   for (int y = 0; y < sim.scene.camera.height; ++y)
     for (int x = 0; x < sim.scene.camera.width; ++x) {
-      if (sim.scene.label(x, y) != static_cast<uint8_t>(SceneLabel::kSkin)) continue;
+      if (sim.scene.label(x, y) != static_cast<uint8_t>(SceneLabel::kSkin) || mixed(x, y)) continue;
       if (sim.scene.depth(x, y) < simulated_min_z_mm(o)) {
         ++near;
         near_with_depth += sim.frames[0].depth(x, y) != 0;
@@ -276,6 +279,7 @@ TEST(Simulate, DepthIsQuantisedAndInvalidIsZero) {
     const Capture& c = sim.frames[0];
     const double unit = scale * 1000;
     int valid = 0, zero_where_valid = 0, nonzero_where_invalid = 0, off = 0;
+    const Image<uint8_t> mixed = mixed_mask(s);  // their depth lies between two surfaces by design
     for (int y = 0; y < c.depth.height; ++y)
       for (int x = 0; x < c.depth.width; ++x) {
         if (s.invalid(x, y)) {
@@ -288,7 +292,7 @@ TEST(Simulate, DepthIsQuantisedAndInvalidIsZero) {
         }
         ++valid;
         // Rounded to the nearest unit, not truncated.
-        off += std::abs(c.depth(x, y) * unit - s.depth(x, y)) > 0.5 * unit + 1e-4;
+        off += !mixed(x, y) && std::abs(c.depth(x, y) * unit - s.depth(x, y)) > 0.5 * unit + 1e-4;
       }
     EXPECT_EQ(nonzero_where_invalid, 0);
     EXPECT_EQ(zero_where_valid, 0);
@@ -314,8 +318,8 @@ TEST(Simulate, InvalidPixelsAtGrazingAnglesAndAroundTheHead) {
   o.noise = 0;
   const Simulation sim = simulate(sample_skin(), o);
   const auto& s = sim.scene;
-  // The head is surrounded by invalid pixels (silhouette halo, grazing skin); the stereo shadow
-  // falls on the left of the head: the left band is wider than the right one.
+  // The head is surrounded by pixels without its depth (the edge band's holes and mixed depths,
+  // grazing skin); the stereo shadow falls on the left of the head: the left band is wider.
   const int y = static_cast<int>(std::lround(s.camera.project(s.pose.ct_to_camera * s.pose.head_centre_ct).y()));
   int first_skin = -1, last_skin = -1;
   for (int x = 0; x < s.camera.width; ++x)
@@ -325,8 +329,9 @@ TEST(Simulate, InvalidPixelsAtGrazingAnglesAndAroundTheHead) {
     }
   ASSERT_GT(first_skin, 0);
   int left_band = 0, right_band = 0;
-  for (int x = first_skin - 1; x >= 0 && s.invalid(x, y); --x) ++left_band;
-  for (int x = last_skin + 1; x < s.camera.width && s.invalid(x, y); ++x) ++right_band;
+  const Image<uint8_t> mixed = mixed_mask(s);
+  for (int x = first_skin - 1; x >= 0 && (s.invalid(x, y) || mixed(x, y)); --x) ++left_band;
+  for (int x = last_skin + 1; x < s.camera.width && (s.invalid(x, y) || mixed(x, y)); ++x) ++right_band;
   // Shadow width = f B (1/z_head_edge - 1/z_drape) in colour px: ~10-20 px at 500 mm.
   EXPECT_GT(left_band, right_band + 5);
   EXPECT_GE(right_band, 1);

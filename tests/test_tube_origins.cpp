@@ -72,7 +72,9 @@ TEST(TubeOrigins, TapedAtAMouthCornerLeavesThereAndBendsToThatSide) {
   ASSERT_GT(exact.size(), 300u);
   ASSERT_GT(noisy.size(), 200u);
   EXPECT_NEAR(median(exact), 5.0, 0.03);
-  EXPECT_NEAR(median(noisy), 5.0, 0.25);
+  // 5.26 since session 14: the edge band (1.5 depth px, 0.9 colour px here; 2 colour px of holes
+  // before) keeps the tube's grazing rim, whose 3x noise pushes the distances outward.
+  EXPECT_NEAR(median(noisy), 5.0, 0.3);
   // The corner with the tube bending to the chest is the patient's right (-X).
   o.tube_side = TubeSide::kChest;
   EXPECT_LT(layout_occluders(sample_skin(), o).tube.mouth.x(), f.nose_tip.x() - 20);

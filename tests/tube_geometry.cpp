@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "facereg/simulate/mixed_pixels.hpp"
+
 namespace facereg::test {
 
 std::vector<TubeSample> ett_samples(const TubeLayout& t) {
@@ -15,12 +17,13 @@ std::vector<double> axis_distances(const Simulation& sim, bool measured, SceneLa
                                    size_t skip_ends) {
   const SimulatedScene& s = sim.scene;
   const Rigid to_ct = s.pose.ct_to_camera.inverse();
+  const Image<uint8_t> mixed = mixed_mask(s);  // between the tube and what lies behind: not its surface
   std::vector<double> d;
   for (int y = 0; y < s.camera.height; ++y)
     for (int x = 0; x < s.camera.width; ++x) {
       if (s.label(x, y) != static_cast<uint8_t>(label)) continue;
       const Capture& c = sim.frames[0];
-      if (measured && c.depth(x, y) == 0) continue;
+      if (measured && (c.depth(x, y) == 0 || mixed(x, y))) continue;
       const Vec3 p = to_ct * s.camera.unproject(x, y, measured ? c.depth_mm(x, y) : s.depth(x, y));
       size_t best = 0;
       for (size_t i = 1; i < axis.size(); ++i)

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "facereg/simulate/mixed_pixels.hpp"
 #include "random_streams.hpp"
 
 namespace facereg {
@@ -73,6 +74,12 @@ void mark_depth_edges(SimulatedScene& s, const SimulateOptions& o) {
         s.invalid(x, y) = 1;
       }
     }
+}
+
+Image<uint8_t> mixed_mask(const SimulatedScene& s) {
+  Image<uint8_t> mask(s.depth.width, s.depth.height, 0);
+  for (const MixedPixel& m : s.mixed) mask.data[m.index] = 1;
+  return mask;
 }
 
 Image<float> mixed_depth_of_frame(const SimulatedScene& s, const SimulateOptions& o, int frame) {
