@@ -59,7 +59,9 @@
 // 10 mm beyond its Min-Z (choose_user_depth_mode) (439 mm), else 848x480 (Min-Z 291 mm, 1.51 x the noise); WxH: that
 // mode for every capture. A re-capture records in the mode its advice says (CaptureAdvice::depth_mode).
 // --no-min-z: depth at any range, the 1280x720 envelope before session 13 (the mode 1280x720).
-// --no-edge-mixing: the depth edges' bands all holes, no mixed pixels (the simulator before session 14).
+// --no-edge-mixing: the depth edges' bands all holes, no mixed pixels (the simulator before session 14);
+// --edge-mixing X that share of the band mixed (SimulateOptions::edge_mixing; a tiny X: the band's
+// measured width, all holes).
 //
 // CT: the head (default the sample CT); any volume `register --ct` takes, e.g. the T1 MRI of
 // ../shared/data/mri, is simulated from its own skin and registered against its own model with its
@@ -129,7 +131,7 @@ const char* const kUsage =
     "usage: facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..] [--diagnose] "
     "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points "
     "N] [--skin-error] [--retry-advised [N]] [--advice-margin X] [--mendable RULES] [--depth-mode auto|WxH] [--no-min-z] "
-    "[--no-edge-mixing] [CT]";
+    "[--no-edge-mixing] [--edge-mixing X] [CT]";
 
 Args parse(int argc, char** argv, RegisterOptions& options) {
   Args a;
@@ -168,6 +170,8 @@ Args parse(int argc, char** argv, RegisterOptions& options) {
       a.auto_mode = false;  // 1280x720 unless --depth-mode says another
     } else if (s == "--no-edge-mixing")
       a.edge_mixing = 0;  // edge bands all holes: the simulator before session 14
+    else if (s == "--edge-mixing" && i + 1 < argc)
+      a.edge_mixing = std::clamp(std::atof(argv[++i]), 0.0, 1.0);
     else if (s == "--save" && i + 1 < argc)
       a.save = argv[++i];
     else if (s == "--only" && i + 1 < argc)

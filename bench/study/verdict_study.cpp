@@ -7,7 +7,7 @@
 //
 //   build/bin/facereg_verdict_study [--no-search] [--datasheet-noise] [--occluders] [--occluder-set LIST] [--noisy-only]
 //                                   [--frames N] [--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM]
-//                                   [--scales] [CT] > study.md
+//                                   [--scales] [--no-edge-mixing] [--edge-mixing X] [CT] > study.md
 //   (CT default: data/sample/ct.nrrd; any head volume `register --ct` takes, e.g. an MR, with its own
 //   model sigma: study_head.hpp)
 //
@@ -28,6 +28,8 @@
 // one LPS axis (x, y, z): the slight wrong shapes the verdict has least power on, more so under
 // occluders (issue 8). The last column names every rule a row's evidence
 // fails (the verdict reports the first): what another limit of one rule would leave to the others.
+// --no-edge-mixing / --edge-mixing X: the depth edges' band all holes as before session 14, or that
+// share of it mixed (SimulateOptions::edge_mixing; a tiny X: the band's measured width, all holes).
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -66,7 +68,8 @@ struct Change {
 
 const char* const kUsage =
     "usage: facereg_verdict_study [--no-search] [--datasheet-noise] [--occluders] [--occluder-set LIST] [--noisy-only] [--frames N] "
-    "[--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM] [--scales] [CT]";
+    "[--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM] [--scales] [--no-edge-mixing] [--edge-mixing X] "
+    "[CT]";
 
 struct OccluderSet {
   bool tube = false, tape = false, pads = false;
@@ -110,6 +113,7 @@ int run(int argc, char** argv) {
   bool occluders = false, noisy_only = false, scales = false;
   OccluderSet occluder_set{true, true, true, DrapeEdge::kChin};
   int frames = 1;
+  double edge_mixing = SimulateOptions{}.edge_mixing;
   study::parse_arguments(argc, argv, kUsage, path, [&](const std::string& s, int& i) {
     if (study::parse_precision_limit(argc, argv, i, options.verdict)) return true;
     if (s == "--no-search")
@@ -127,6 +131,10 @@ int run(int argc, char** argv) {
       noisy_only = true;
     else if (s == "--frames" && i + 1 < argc)
       frames = std::max(1, std::atoi(argv[++i]));
+    else if (s == "--no-edge-mixing")
+      edge_mixing = 0;  // the edge band all holes, 2 colour px: the simulator before session 14
+    else if (s == "--edge-mixing" && i + 1 < argc)
+      edge_mixing = std::clamp(std::atof(argv[++i]), 0.0, 1.0);
     else
       return false;
     return true;
@@ -197,6 +205,7 @@ int run(int argc, char** argv) {
         SimulateOptions so = p;
         so.seed = seed;
         so.frames = frames;
+        so.edge_mixing = edge_mixing;
         so.skin_offset_mm = c.offset_mm;
         so.skin_deform_mm = c.deform_mm;
         so.skin_deform_wavelength_mm = c.wavelength_mm;
