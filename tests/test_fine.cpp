@@ -64,7 +64,9 @@ TEST(Fine, RecoversKnownPoseUnderD415Noise) {
 // near the optimum the matches can cycle between two or three sets (the nearest neighbours of a
 // few dozen points flipping, or one point at the bound's edge going in and out), and fine, which
 // then never met its tolerance, ran out of iterations -- the verdict refused the fit as not
-// converged. 4 of 80 such captures cycled (seeds 8101-8180 over these four turns); three of them,
+// converged. 4 of 80 such captures cycled (seeds 8101-8180 over these four turns); with session 14's
+// edge band (mixed pixels at the outline and the tube) 14 of 160 (the same seeds at the two turns
+// below; 8109, 8154 and 8170 no longer cycle, 8113, 8116 and 8127 do); three of them,
 // fine from the true pose on the pipeline's own face points: without settling (settle_max_step_se
 // 0, the fine of session 7) not converged; with it converged, within 1 mm of the truth and within
 // about the cycle's own amplitude (0.1 mm at the TRE targets) of where it cycled, and judged by
@@ -77,7 +79,7 @@ TEST(Fine, SettlesMatchesThatCycle) {
     uint64_t seed;
   };
   for (const Cycling& c :
-       {Cycling{{-25, -15, -20, 690, 2.0}, 8109}, Cycling{{30, 20, 0, 670, 2.0}, 8154}, Cycling{{30, 20, 0, 670, 2.0}, 8170}}) {
+       {Cycling{{-25, -15, -20, 690, 2.0}, 8113}, Cycling{{30, 20, 0, 670, 2.0}, 8116}, Cycling{{30, 20, 0, 670, 2.0}, 8127}}) {
     test::Dress d = c.dress;
     d.tube = true;
     const Simulation sim = simulate(ct.skin, test::dressed(d, c.seed));
