@@ -5,8 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <utility>
 
 #include "facereg/capture/depth_noise.hpp"
+#include "facereg/capture/occluders.hpp"
+#include "facereg/coarse/surface_search.hpp"
 #include "facereg/evaluate/evaluate.hpp"
 #include "facereg/face/ct_face.hpp"
 #include "facereg/pipeline/load_capture.hpp"
@@ -214,6 +217,46 @@ TEST(DepthNoise, TwiceTheDatasheetNoiseRegistersWhereThePoseIsRight) {
     datasheet_refused += !d.ok && d.rule == "noise_ratio";
   }
   EXPECT_EQ(datasheet_refused, 3) << "the datasheet's sigma refuses these captures";
+}
+
+// Issue 8 (session 14): the estimate read the band within 200 mm of the nearest 2 % of the depths;
+// an intubated face near the camera recorded without Min-Z (as before session 13; a unit whose
+// Min-Z lies nearer) puts the hose, ~170 mm in front of the face, in that band, and its windows
+// read 3-6x the noise (envelope seed 1 capture 28, 6.0x). Read as register_capture reads it
+// (measure_capture_noise: find_occluders' pixels out, the band from the head's nearest broad front)
+// the same kind of capture reads its simulated noise within 20 % at 1x and 2x, as a single frame
+// and through register_frames' fusion (the first frame read on the same pixels). Not the envelope's
+// capture: its pose nearby, other seeds; no noise texture, so the truth is the nominal scale.
+TEST(DepthNoise, AHoseNearTheCameraIsNotReadAsNoise) {
+  const auto& ct = test::prepared_ct();
+  const FaceDetector detector;
+  const CtModel model = make_ct_model(ct.skin, find_ct_face(ct.skin, detector).landmarks);
+  // Seeds whose drawn tube bend brings the hose up toward the lens (a third of seeds 4700-4759 at
+  // this pose read 4-7x on the nearest 2 % band).
+  for (const auto& [k, seed] : {std::pair{1.0, 4703}, std::pair{2.0, 4709}}) {
+    SimulateOptions o = test::dressed({10, -25, -20, 430, k, DrapeEdge::kNone, true}, seed);
+    o.tube_side = TubeSide::kChest;
+    o.clip_min_z = false;
+    o.depth_mode = DepthMode{1280, 720};
+    o.frames = 3;
+    const Simulation sim = simulate(ct.skin, o);
+    const Capture& first = sim.frames[0];
+    NoiseModel datasheet;
+    datasheet.focal_px = first.depth_focal_px;
+    const double plain = estimate_depth_noise(first).coefficient / datasheet.datasheet_coefficient();
+    const Image<uint8_t> occluders = find_occluders(first);
+    const DepthNoiseEstimate e = measure_capture_noise(first, occluders, head_front_z(depth_points(first, &occluders)));
+    ASSERT_TRUE(e.ok);
+    const double scale = e.coefficient / datasheet.datasheet_coefficient();
+    RegisterOptions given;
+    given.given_pose = sim.scene.pose.ct_to_camera;
+    const Registration r = register_frames(model, sim.frames, detector, given);
+    std::printf("%s, hose near the camera: nearest 2 %% band %.2fx, on the head %.2fx (%d windows); 3 frames fused: measured scale %.2f\n",
+                test::describe({10, -25, -20, 430, k}).c_str(), plain, scale, e.windows, r.noise.measured_scale);
+    EXPECT_GT(plain / k, 1.5) << "the hose lies in the nearest-2 % band (the case this guards)";
+    EXPECT_NEAR(scale / k, 1.0, 0.2) << k << "x";
+    EXPECT_NEAR(r.noise.measured_scale / k, 1.0, 0.2) << k << "x, fused";
+  }
 }
 
 }  // namespace

@@ -9,7 +9,8 @@
 //   build/bin/facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..]
 //                                    [--diagnose] [--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X]
 //                                    [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points N] [--skin-error] [--retry-advised [N]]
-//                                    [--advice-margin X] [--mendable RULES] [--depth-mode auto|WxH] [--no-min-z] [CT] > envelope.md
+//                                    [--advice-margin X] [--mendable RULES] [--depth-mode auto|WxH] [--no-min-z] [--noise-only] [CT]
+//                                    > envelope.md
 //
 // --frames F registers each capture from F frames of the still head fused (register_frames; the
 // time per capture then includes the fusing); --static-share the share of the depth noise variance
@@ -59,6 +60,13 @@
 // mode for every capture. A re-capture records in the mode its advice says (CaptureAdvice::depth_mode).
 // --no-min-z: depth at any range, the 1280x720 envelope before session 13 (the mode 1280x720).
 //
+// --noise-only: no registration; per capture, frame 0's depth-noise estimate against the truth (the
+// nominal scale x the noise texture's RMS gain over the skin pixels, noise_truth): as
+// register_capture reads it (measure_capture_noise), as main 0191fff read it (the nearest 2 %
+// band), on the skin pixels alone (an oracle mask), and the scale the pipeline measures on the
+// fusion of --frames; then the shares within 20 % (docs/benchmarks.md, "The noise estimate on the
+// head").
+//
 // CT: the head (default the sample CT); any volume `register --ct` takes, e.g. the T1 MRI of
 // ../shared/data/mri, is simulated from its own skin and registered against its own model with its
 // own model sigma (study_head.hpp; docs/heads.md, "The whole envelope on the T1").
@@ -78,6 +86,8 @@
 
 #include "facereg/capture/capture.hpp"
 #include "facereg/capture/depth_mode.hpp"
+#include "facereg/capture/occluders.hpp"
+#include "facereg/coarse/surface_search.hpp"
 #include "facereg/core/error.hpp"
 #include "facereg/core/select.hpp"
 #include "facereg/pipeline/register.hpp"
@@ -113,6 +123,7 @@ struct Args {
   bool auto_mode = true;  // --depth-mode auto; else `mode` for every capture
   DepthMode mode;
   bool min_z = true;
+  bool noise_only = false;  // --noise-only: the noise estimate against its truth, no registration
 };
 
 void choose_depth_mode(const Args& a, SimulateOptions& so) {
@@ -124,7 +135,8 @@ void choose_depth_mode(const Args& a, SimulateOptions& so) {
 const char* const kUsage =
     "usage: facereg_envelope_study [--n N] [--seed S] [--frames F] [--still] [--static-share S] [--no-search] [--only I,J,..] [--diagnose] "
     "[--save DIR] [--rerun-jackknife] [--precision-limit MM] [--cell-chi2-null X] [--max-cell-chi2 X] [--bias-floor MM] [--max-face-points "
-    "N] [--skin-error] [--retry-advised [N]] [--advice-margin X] [--mendable RULES] [--depth-mode auto|WxH] [--no-min-z] [CT]";
+    "N] [--skin-error] [--retry-advised [N]] [--advice-margin X] [--mendable RULES] [--depth-mode auto|WxH] [--no-min-z] [--noise-only] "
+    "[CT]";
 
 Args parse(int argc, char** argv, RegisterOptions& options) {
   Args a;
@@ -140,6 +152,8 @@ Args parse(int argc, char** argv, RegisterOptions& options) {
       a.static_share = std::clamp(std::atof(argv[++i]), 0.0, 1.0);
     else if (s == "--diagnose")
       a.diagnose = true;
+    else if (s == "--noise-only")
+      a.noise_only = true;
     else if (s == "--rerun-jackknife")
       a.rerun_jackknife = true;
     else if (s == "--skin-error")
@@ -226,6 +240,99 @@ struct AdvisedByRule {
   int advised = 0, good = 0;
 };
 
+// --noise-only: the noise scale a perfect estimator reads -- the nominal scale (--noise) x the RMS
+// of the noise texture's gain (SimulateOptions::noise_texture) over the skin pixels with depth in
+// frame 0: the noise the verdict's face points carry. The texture's +-30 % moves it 0.75-1.25 x.
+double noise_truth(const Simulation& sim, const SimulateOptions& so) {
+  const SimulatedScene& s = sim.scene;
+  const Capture& f = sim.frames.front();
+  double ss = 0;
+  size_t n = 0;
+  for (int y = 0; y < f.depth.height; ++y)
+    for (int x = 0; x < f.depth.width; ++x)
+      if (f.depth(x, y) && s.label(x, y) == static_cast<uint8_t>(SceneLabel::kSkin)) {
+        const double g = s.noise_gain.empty() ? 1.0 : s.noise_gain(x, y);
+        ss += g * g;
+        ++n;
+      }
+  return so.noise * (n ? std::sqrt(ss / n) : 1.0);
+}
+
+// One estimate's scale as NoiseModel::set_measured reads it on a capture (the CT model's sigma out
+// in quadrature; measured_scale, before the verdict's floor and cap). 0: no estimate.
+double measured_scale(const DepthNoiseEstimate& e, const Capture& c, double model_sigma_mm) {
+  NoiseModel m;
+  m.depth_unit_mm = c.depth_scale * 1000.0;
+  if (c.depth_focal_px > 0) m.focal_px = c.depth_focal_px;
+  m.model_sigma_mm = model_sigma_mm;
+  m.set_measured(e.ok ? e.coefficient : 0.0, e.median_depth_mm);
+  return m.measured_scale;
+}
+
+// --noise-only's tally: estimate / truth within 20 % (and 10 %), below 0.8, above 1.2.
+struct NoiseTally {
+  int n = 0, within20 = 0, within10 = 0, low = 0, high = 0;
+  void add(double r) {
+    ++n;
+    within20 += r >= 0.8 && r <= 1.2;
+    within10 += r >= 0.9 && r <= 1.1;
+    low += r < 0.8;
+    high += r > 1.2;
+  }
+  std::string text() const {
+    char t[160];
+    std::snprintf(t, sizeof t, "%d / %d within 20 %% (%.1f %%), %d within 10 %%, %d below 0.8, %d above 1.2", within20, n,
+                  n ? 100.0 * within20 / n : 0.0, within10, low, high);
+    return t;
+  }
+};
+
+// --noise-only: frame 0's estimate as register_capture reads it (measure_capture_noise), as main
+// 0191fff read it (the band from the nearest 2 % of every depth, occluders in) and on the simulated
+// skin alone (the scene's labels: what an estimator told the face would read), each over the truth;
+// and the scale the pipeline measures on the fusion (the fused depth over its first frame, both as
+// register_capture reads them) over the truth.
+struct NoiseRow {
+  double pipeline, nearest_band, skin, fused;
+};
+NoiseRow print_noise_row(int i, const SimulateOptions& so, int level, const Simulation& sim, const CtModel& model,
+                         const RegisterOptions& o) {
+  const Capture& first = sim.frames.front();
+  const double truth = noise_truth(sim, so), model_sigma = model.model_sigma_mm;
+  auto on_head = [&](const Capture& c, const Image<uint8_t>& occluders) {
+    return measure_capture_noise(c, occluders, head_front_z(depth_points(c, &occluders)));
+  };
+  const Image<uint8_t> occluders = find_occluders(first, o.occluders);
+  const DepthNoiseEstimate frame = on_head(first, occluders);
+  Image<uint8_t> skin(first.depth.width, first.depth.height, 0);
+  for (size_t k = 0; k < skin.data.size(); ++k) skin.data[k] = sim.scene.label.data[k] == static_cast<uint8_t>(SceneLabel::kSkin);
+  NoiseRow row{measured_scale(frame, first, model_sigma) / truth, measured_scale(estimate_depth_noise(first), first, model_sigma) / truth,
+               measured_scale(estimate_depth_noise(first, {}, skin), first, model_sigma) / truth, 0};
+  row.fused = row.pipeline;  // one frame: the capture is frame 0
+  double fusion = 0;
+  if (sim.frames.size() > 1) {  // as register_fused: the fusion's own occluders, its first frame read on them
+    const Capture fused = fuse_frames(sim.frames);
+    const Image<uint8_t> fused_occluders = find_occluders(fused, o.occluders);
+    const double front = head_front_z(depth_points(fused, &fused_occluders));
+    const DepthNoiseEstimate f = measure_capture_noise(fused, fused_occluders, front);
+    NoiseModel m;
+    m.depth_unit_mm = fused.depth_scale * 1000.0;
+    if (fused.depth_focal_px > 0) m.focal_px = fused.depth_focal_px;
+    m.frames = static_cast<int>(sim.frames.size());
+    m.frame_depth_unit_mm = first.depth_scale * 1000.0;
+    m.model_sigma_mm = model_sigma;
+    m.set_measured(f.coefficient, f.median_depth_mm, measure_capture_noise(first, fused_occluders, front).coefficient);
+    row.fused = m.measured_scale / truth;
+    fusion = m.measured_fusion;
+  }
+  std::printf("| %d | %+.0f | %+.0f | %.0f | %s%s | %.0fx | %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %d |\n", i, so.yaw_deg,
+              so.pitch_deg, so.distance_mm, study::kOccluders[level],
+              so.tube ? (std::string(" (") + to_string(so.tube_side) + ")").c_str() : "", so.noise, depth_mode_text(so.depth_mode).c_str(),
+              sim.frames.size(), truth, row.pipeline, row.nearest_band, row.skin, row.fused, fusion, frame.windows);
+  std::fflush(stdout);
+  return row;
+}
+
 }  // namespace
 
 int run(int argc, char** argv) {
@@ -240,10 +347,19 @@ int run(int argc, char** argv) {
   const std::vector<Vec3>& targets = head.targets;
 
   std::mt19937_64 rng(args.seed);
-  std::printf(
-      "| # | yaw | pitch | roll | mm | occluders | noise | path | verdict | TRE mean / max (mm) | TRE spread (mm) | noise scale | s | skin "
-      "error (mm) |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  if (args.noise_only) {
+    std::printf(
+        "| # | yaw | pitch | mm | occluders | noise | depth mode | frames | truth | on the head / truth | nearest 2 %% band / truth | skin "
+        "only / truth | fused / truth | fusion | windows |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  } else {
+    std::printf(
+        "| # | yaw | pitch | roll | mm | occluders | noise | path | verdict | TRE mean / max (mm) | TRE spread (mm) | noise scale | s | "
+        "skin "
+        "error (mm) |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  }
+  NoiseTally noise_tally[4], noise_by[study::kOccluderLevels][2];  // --noise-only: head, band, skin, fused; head by group
   Group all, by[study::kOccluderLevels][2];
   std::map<std::string, Group> by_mode;  // the first captures, by the depth mode they recorded in
   Retries retries[kMaxRetries];
@@ -275,6 +391,13 @@ int run(int argc, char** argv) {
     // --still: the frames `register` would fuse by default (load_still_capture): the leading run
     // still against frame 0; its time counts in the capture's.
     const double still_s = args.still ? study::keep_still_frames(sim, cut_short) : 0.0;
+    if (args.noise_only) {
+      const NoiseRow row = print_noise_row(i, so, level, sim, model, options);
+      int k = 0;
+      for (double r : {row.pipeline, row.nearest_band, row.skin, row.fused}) noise_tally[k++].add(r);
+      noise_by[level][noise].add(row.pipeline);
+      continue;
+    }
     study::Scored scored = study::register_and_score(model, targets, sim, sim.scene.pose.ct_to_camera, detector, options);
     scored.seconds += still_s;
     const Registration& r = scored.r;
@@ -399,6 +522,15 @@ int run(int argc, char** argv) {
     std::fflush(stdout);
   }
 
+  if (args.noise_only) {
+    std::printf("\nFrame 0's noise estimate / the truth (%d captures, %d left the view):\n", noise_tally[0].n, out_of_view);
+    const char* names[] = {"on the head (register_capture)", "nearest 2 % band (main 0191fff)", "skin only (the scene's labels)",
+                           "fused, as the pipeline measures its scale"};
+    for (int k = 0; k < 4; ++k) std::printf("- %s: %s\n", names[k], noise_tally[k].text().c_str());
+    for (int l = 0; l < study::kOccluderLevels; ++l)
+      for (int n = 0; n < 2; ++n) std::printf("- on the head, %s %dx: %s\n", study::kOccluders[l], n + 1, noise_by[l][n].text().c_str());
+    return 0;
+  }
   std::printf("\n| occluders | noise | captures | registered | max TRE < 1.5 mm | accepted with max TRE >= 2 mm |\n");
   std::printf("|---|---|---|---|---|---|\n");
   for (int l = 0; l < study::kOccluderLevels; ++l)

@@ -327,7 +327,8 @@ Scan scan_windows(const Capture& cap, const DepthNoiseOptions& o, const Image<ui
 
 }  // namespace
 
-DepthNoiseEstimate estimate_depth_noise(const Capture& cap, const DepthNoiseOptions& o, const Image<uint8_t>& mask) {
+DepthNoiseEstimate estimate_depth_noise(const Capture& cap, const DepthNoiseOptions& o, const Image<uint8_t>& mask,
+                                        const Image<uint8_t>& skip) {
   DepthNoiseEstimate est;
   const PinholeCamera& cam = cap.camera;
   const int w = cap.depth.width, h = cap.depth.height;
@@ -342,18 +343,23 @@ DepthNoiseEstimate estimate_depth_noise(const Capture& cap, const DepthNoiseOpti
   const double quantisation = (1 - static_cast<double>(kTerms) / (side * side)) * unit * unit / 12.0;
 
   // Which pixels: the mask, or the head (nearest depths).
+  auto usable = [&](int x, int y) { return cap.depth(x, y) != 0 && (skip.empty() || !skip(x, y)); };
   Image<uint8_t> use(w, h, 0);
   if (!mask.empty()) {
     for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) use(x, y) = mask(x, y) && cap.depth(x, y) != 0;
+      for (int x = 0; x < w; ++x) use(x, y) = mask(x, y) && usable(x, y);
   } else {
-    std::vector<uint16_t> valid;
-    for (uint16_t d : cap.depth.data)
-      if (d) valid.push_back(d);
-    if (valid.empty()) return est;
-    const double near = quantile(valid, 0.02) * unit;
+    double near = o.near_mm;
+    if (!(near > 0)) {
+      std::vector<uint16_t> valid;
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          if (usable(x, y)) valid.push_back(cap.depth(x, y));
+      if (valid.empty()) return est;
+      near = quantile(valid, 0.02) * unit;
+    }
     for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) use(x, y) = cap.depth(x, y) != 0 && cap.depth_mm(x, y) <= near + o.near_band_mm;
+      for (int x = 0; x < w; ++x) use(x, y) = usable(x, y) && cap.depth_mm(x, y) <= near + o.near_band_mm;
   }
 
   Scan scan = scan_windows(cap, o, use, half);

@@ -460,13 +460,17 @@ bool wait_for_gate(const std::atomic<int>* gate, int worker) {
   }
 }
 
-std::vector<Vec3> head_points(const std::vector<Vec3>& camera_points, double head_depth_mm) {
+double head_front_z(const std::vector<Vec3>& camera_points) {
   // The nearest front, unless it is something narrow at its own depth standing well clear in front
   // of the nearest thing that is broad at its own (a hose rising toward the lens): a face's own
   // relief, nose to cheeks, is under kClearMm, and there the front stays where it always was.
   constexpr double kClearMm = 50;
   const double near = FrontMap(camera_points).nearest_z(), broad = FrontMap(camera_points, true).nearest_z();
-  const double zmin = std::isfinite(broad) && broad > near + kClearMm ? broad : near;
+  return std::isfinite(broad) && broad > near + kClearMm ? broad : near;
+}
+
+std::vector<Vec3> head_points(const std::vector<Vec3>& camera_points, double head_depth_mm) {
+  const double zmin = head_front_z(camera_points);
   std::vector<Vec3> head;
   for (const Vec3& p : camera_points)
     if (p.z() < zmin + head_depth_mm) head.push_back(p);

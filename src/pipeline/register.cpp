@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <future>
+#include <utility>
 
 #include "face_pixels.hpp"
 #include "facereg/core/error.hpp"
@@ -292,6 +293,12 @@ SurfaceSearchResult search_capture(const CtModel& model, const Capture& cap, con
 
 }  // namespace
 
+DepthNoiseEstimate measure_capture_noise(const Capture& capture, const Image<uint8_t>& occluders, double head_front_z_mm) {
+  DepthNoiseOptions o;
+  if (std::isfinite(head_front_z_mm)) o.near_mm = head_front_z_mm;
+  return estimate_depth_noise(capture, o, {}, occluders);
+}
+
 Registration register_capture(const CtModel& model, const Capture& cap, const FaceDetector& detector, const RegisterOptions& o) {
   const auto t0 = Clock::now();
   Registration reg;
@@ -314,33 +321,38 @@ Registration register_capture(const CtModel& model, const Capture& cap, const Fa
     return reg;
   };
 
-  // The capture's own depth noise (used from step 2 on) is measured on another core meanwhile:
-  // steps 0 and 1 are mostly one core's work.
-  std::future<DepthNoiseEstimate> noise;
-  if (o.measure_noise)
-    noise = std::async(std::launch::async, [&cap, &reg] {
-      const auto t_noise = Clock::now();
-      DepthNoiseEstimate e = estimate_depth_noise(cap);
-      reg.timing.noise_s = since(t_noise);
-      return e;
-    });
-
   // 0. Whatever stands off the face (a tube, its connector and hose) is no part of the face:
-  // left out of the landmark detection's depth, the crop and the search alike.
+  // left out of the landmark detection's depth, the crop, the search and the noise estimate alike.
   auto t = Clock::now();
   const Image<uint8_t> occluders = find_occluders(cap, o.occluders);
   const std::vector<Vec3> points = depth_points(cap, &occluders);
   reg.occluder_pixels = static_cast<size_t>(std::count(occluders.data.begin(), occluders.data.end(), uint8_t{1}));
   reg.timing.occluders_s = since(t);
 
+  // The capture's own depth noise (used from step 2 on) is measured on another core meanwhile
+  // (step 1 is mostly one core's work), on the head the search reads: without the occluders'
+  // pixels, within its band of the head's nearest broad front (head_front_z). A hose inside the
+  // band, nearer than the face, read 3-6x the noise (docs/verdict.md, "The noise estimate on the
+  // head"). A fusion's first frame alone is read on the same pixels, for the fusion factor.
+  std::future<std::pair<DepthNoiseEstimate, DepthNoiseEstimate>> noise;
+  if (o.measure_noise)
+    noise = std::async(std::launch::async, [&cap, &reg, &o, &occluders, &points] {
+      const auto t_noise = Clock::now();
+      const double front = head_front_z(points);
+      std::pair<DepthNoiseEstimate, DepthNoiseEstimate> e{measure_capture_noise(cap, occluders, front), o.frame_noise};
+      if (o.frames > 1 && o.first_frame) e.second = measure_capture_noise(*o.first_frame, occluders, front);
+      reg.timing.noise_s = since(t_noise);
+      return e;
+    });
+
   // The capture's own depth noise, not the datasheet's, weighs fine and sets the verdict's sigma
   // (and the search's inlier scale). Taken where first needed, so that its measurement overlaps
   // the landmark detection too, which does not use it.
   auto settle_noise = [&] {
     if (!noise.valid()) return;
-    reg.noise_estimate = noise.get();
-    reg.noise.set_measured(reg.noise_estimate.coefficient, reg.noise_estimate.median_depth_mm,
-                           o.frames > 1 && o.frame_noise.ok ? o.frame_noise.coefficient : 0.0);
+    const auto [fused, frame] = noise.get();
+    reg.noise_estimate = fused;
+    reg.noise.set_measured(fused.coefficient, fused.median_depth_mm, o.frames > 1 && frame.ok ? frame.coefficient : 0.0);
   };
   if (o.given_pose) {
     settle_noise();
@@ -454,7 +466,7 @@ Registration register_fused(const CtModel& model, const Capture& fused, int fram
   options.frames = frames;
   // What fusing removed is measured against one of the frames alone, not assumed (NoiseModel::set_measured).
   if (frames > 1) options.frame_depth_unit_mm = first.depth_scale * 1000.0;
-  if (frames > 1 && options.measure_noise) options.frame_noise = estimate_depth_noise(first);
+  if (frames > 1) options.first_frame = &first;  // its noise read beside the fusion's (register_capture)
   Registration reg = register_capture(model, fused, detector, options);
   reg.timing.total_s = since(t0);
   return reg;

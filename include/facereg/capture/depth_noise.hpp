@@ -37,7 +37,10 @@ struct DepthNoiseOptions {
   double grazing_cap = 3.0;       ///< noise grows as 1/cos(incidence), at most this factor
   double max_incidence_deg = 60;  ///< windows seen more obliquely are skipped (the head's flanks: no quadric)
   double near_band_mm = 200.0;    ///< pixels within this of the nearest depth (the head), when no mask
-  size_t max_windows = 400;       ///< evenly spaced: bounded time
+  /// The head's nearest depth (mm) the band starts at, when the caller knows it (head_front_z: the
+  /// nearest front broader than a hose); 0 = the 2nd percentile of the usable pixels' depths.
+  double near_mm = 0;
+  size_t max_windows = 400;  ///< evenly spaced: bounded time
 };
 
 struct DepthNoiseEstimate {
@@ -62,7 +65,9 @@ struct DepthNoiseEstimate {
 };
 
 /// `mask` (optional, same size as the depth): the pixels to measure on (non-zero); empty = every
-/// valid pixel within near_band_mm of the nearest depth.
-DepthNoiseEstimate estimate_depth_noise(const Capture& capture, const DepthNoiseOptions& options = {}, const Image<uint8_t>& mask = {});
+/// valid pixel within near_band_mm of the nearest depth. `skip` (optional, same size): pixels
+/// never used, nor counted for the nearest depth (find_occluders': a hose nearer than the face).
+DepthNoiseEstimate estimate_depth_noise(const Capture& capture, const DepthNoiseOptions& options = {}, const Image<uint8_t>& mask = {},
+                                        const Image<uint8_t>& skip = {});
 
 }  // namespace facereg

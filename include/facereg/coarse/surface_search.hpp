@@ -119,8 +119,12 @@ struct SurfaceSearchResult {
 /// it stops the search. For the search's callers to gate their own preparation by, too.
 bool wait_for_gate(const std::atomic<int>* gate, int worker = 0);
 
-/// The capture's head: the points within `head_depth_mm` of its nearest front (the nearest depth
-/// once things narrower than ~35 mm, a tube and its hose, are opened away).
+/// The depth (camera z, mm) of the capture's nearest front: the nearest depth once things narrower
+/// than ~35 mm, a tube and its hose, are opened away, unless that is no nearer than 50 mm in front
+/// of the nearest thing broad at its own depth. Infinite without points.
+double head_front_z(const std::vector<Vec3>& camera_points);
+
+/// The capture's head: the points within `head_depth_mm` of its nearest front (head_front_z).
 std::vector<Vec3> head_points(const std::vector<Vec3>& camera_points, double head_depth_mm);
 
 /// `camera_points`: the valid depth points of the capture (occluders removed), camera mm.

@@ -123,8 +123,12 @@ struct RegisterOptions {
   /// frames > 1: the noise measured on one of the fused frames alone (estimate_depth_noise): with
   /// the fused capture's own it gives how much of the noise fusing removed (a still scene repeats
   /// much of a stereo camera's error); not ok = the fused noise against the independent-noise
-  /// sqrt(pi / 2n) (NoiseModel::fusion_factor). register_frames fills it.
+  /// sqrt(pi / 2n) (NoiseModel::fusion_factor). Used when first_frame is not given.
   DepthNoiseEstimate frame_noise;
+  /// frames > 1: the first of the fused frames alone (not owned); its noise is measured as the
+  /// fused capture's is, on the same pixels (register_capture), in place of frame_noise.
+  /// register_fused sets it.
+  const Capture* first_frame = nullptr;
   /// frames > 1: the depth unit of the fused frames (mm; NoiseModel::frame_depth_unit_mm). register_fused fills it.
   double frame_depth_unit_mm = 0;
   /// Measure the capture's depth noise (depth_noise.hpp) and scale the noise model by it; false =
@@ -167,6 +171,12 @@ struct Registration {
   RegistrationTiming timing;
 };
 
+/// The capture's own depth noise as register_capture measures it: on the head the surface search
+/// reads -- within DepthNoiseOptions::near_band_mm of `head_front_z_mm` (head_front_z of the
+/// capture's depth points without the occluders; not finite: the 2nd percentile depth) -- with the
+/// pixels `occluders` marks (find_occluders) left out.
+DepthNoiseEstimate measure_capture_noise(const Capture& capture, const Image<uint8_t>& occluders, double head_front_z_mm);
+
 /// Never throws for an untrustworthy result (ok = false with the reason); InputError only for a
 /// capture that cannot be used.
 Registration register_capture(const CtModel& model, const Capture& capture, const FaceDetector& detector,
@@ -179,8 +189,8 @@ Registration register_frames(const CtModel& model, const std::vector<Capture>& f
 
 /// Registers `fused`, the fusion of `frames` frames (fuse_frames; 1: a single frame), with
 /// options.frames = `frames` and, when frames > 1, the depth unit of `first` (the first of those
-/// frames alone) as options.frame_depth_unit_mm and, when measure_noise, its noise as
-/// options.frame_noise; timing.total_s includes that measurement.
+/// frames alone) as options.frame_depth_unit_mm and as options.first_frame (its noise measured
+/// beside the fusion's, when measure_noise); timing.total_s includes that measurement.
 /// For a capture fused already (load_capture); register_frames fuses first.
 Registration register_fused(const CtModel& model, const Capture& fused, int frames, const Capture& first, const FaceDetector& detector,
                             RegisterOptions options = {});
