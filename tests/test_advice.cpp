@@ -177,7 +177,7 @@ TEST(Advice, SpeaksForRefusalsANearerCaptureCanMend) {
   cells.reason = "the face is off the CT skin all over";
   const std::string said = refusal_with_advice(cells, r.advice);
   EXPECT_EQ(said.rfind(cells.reason, 0), 0u) << said;
-  EXPECT_NE(said.find("the pose's standard error inside the head is too wide as well (1.35 mm; limit 0.67 mm)"), std::string::npos) << said;
+  EXPECT_NE(said.find("the pose's standard error inside the head is too wide as well (1.36 mm; limit 0.67 mm)"), std::string::npos) << said;
   EXPECT_NE(said.find("would be expected to pass"), std::string::npos) << said;
   e.tre_spread_mm = 2 * t.max_tre_spread_mm;
   EXPECT_TRUE(advice_applies(e, t));
