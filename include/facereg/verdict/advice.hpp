@@ -128,8 +128,9 @@ struct CaptureAdvice {
   double predicted_at_max_frames_mm = 0;  ///< with max_frames fused (0 when the static share is not measured)
   /// The forehead was not skin-coloured (SkinColour::from_face: a cap or a drape over it, or a haze
   /// over the lens), set by the caller: the sentence says so, for no distance gives the pose the
-  /// forehead it leans on most (facereg_envelope_study --looks: within two captures 45 % of capped
-  /// faces registered, 87 % of the rest; docs/benchmarks.md, "The envelope on faces the CT does not show").
+  /// forehead it leans on most (facereg_envelope_study --looks, seeds 7-10: within two captures
+  /// 28-44 % of capped faces registered, 93-95 % of those without a cap, beard or haze;
+  /// docs/benchmarks.md, "The envelope on faces the CT does not show").
   bool forehead_covered = false;
 };
 
