@@ -357,10 +357,7 @@ double noise_truth(const Simulation& sim, const SimulateOptions& so) {
 // One estimate's scale as NoiseModel::set_measured reads it on a capture (the CT model's sigma out
 // in quadrature; measured_scale, before the verdict's floor and cap). 0: no estimate.
 double measured_scale(const DepthNoiseEstimate& e, const Capture& c, double model_sigma_mm) {
-  NoiseModel m;
-  m.depth_unit_mm = c.depth_scale * 1000.0;
-  if (c.depth_focal_px > 0) m.focal_px = c.depth_focal_px;
-  m.model_sigma_mm = model_sigma_mm;
+  NoiseModel m = capture_noise_model(c, model_sigma_mm);
   m.set_measured(e.ok ? e.coefficient : 0.0, e.median_depth_mm);
   return m.measured_scale;
 }
@@ -411,12 +408,7 @@ NoiseRow print_noise_row(int i, const SimulateOptions& so, int level, const Simu
     const Image<uint8_t> fused_occluders = find_occluders(fused, o.occluders);
     const double front = head_front_z(depth_points(fused, &fused_occluders));
     const DepthNoiseEstimate f = measure_capture_noise(fused, fused_occluders, front);
-    NoiseModel m;
-    m.depth_unit_mm = fused.depth_scale * 1000.0;
-    if (fused.depth_focal_px > 0) m.focal_px = fused.depth_focal_px;
-    m.frames = static_cast<int>(sim.frames.size());
-    m.frame_depth_unit_mm = first.depth_scale * 1000.0;
-    m.model_sigma_mm = model_sigma;
+    NoiseModel m = capture_noise_model(fused, model_sigma, static_cast<int>(sim.frames.size()), first.depth_scale * 1000.0);
     m.set_measured(f.coefficient, f.median_depth_mm, measure_capture_noise(first, fused_occluders, front).coefficient);
     row.fused = m.measured_scale / truth;
     fusion = m.measured_fusion;

@@ -300,14 +300,20 @@ DepthNoiseEstimate measure_capture_noise(const Capture& capture, const Image<uin
   return estimate_depth_noise(capture, o, {}, occluders);
 }
 
+NoiseModel capture_noise_model(const Capture& capture, double model_sigma_mm, int frames, double frame_depth_unit_mm) {
+  NoiseModel m;
+  m.depth_unit_mm = capture.depth_scale * 1000.0;
+  if (capture.depth_focal_px > 0) m.focal_px = capture.depth_focal_px;  // the recorded depth mode's: sigma ~ z^2 / f
+  m.frames = std::max(1, frames);
+  if (m.frames > 1) m.frame_depth_unit_mm = frame_depth_unit_mm;
+  m.model_sigma_mm = model_sigma_mm;
+  return m;
+}
+
 Registration register_capture(const CtModel& model, const Capture& cap, const FaceDetector& detector, const RegisterOptions& o) {
   const auto t0 = Clock::now();
   Registration reg;
-  reg.noise.depth_unit_mm = cap.depth_scale * 1000.0;
-  if (cap.depth_focal_px > 0) reg.noise.focal_px = cap.depth_focal_px;  // the recorded depth mode's: sigma ~ z^2 / f
-  reg.noise.frames = std::max(1, o.frames);
-  if (reg.noise.frames > 1) reg.noise.frame_depth_unit_mm = o.frame_depth_unit_mm;
-  reg.noise.model_sigma_mm = model.model_sigma_mm;
+  reg.noise = capture_noise_model(cap, model.model_sigma_mm, o.frames, o.frame_depth_unit_mm);
   // The surface search when started beside the depth path (step 1); its gate (SurfaceSearchOptions::gate).
   std::future<SurfaceSearchResult> early_search;
   std::atomic<int> search_gate{0};

@@ -177,6 +177,11 @@ struct Registration {
 /// pixels `occluders` marks (find_occluders) left out.
 DepthNoiseEstimate measure_capture_noise(const Capture& capture, const Image<uint8_t>& occluders, double head_front_z_mm);
 
+/// The noise model register_capture starts from for `capture` (its depth unit and, when recorded,
+/// its depth mode's focal), `frames` fused frames of depth unit `frame_depth_unit_mm` (frames > 1),
+/// and the CT model's sigma: before set_measured.
+NoiseModel capture_noise_model(const Capture& capture, double model_sigma_mm, int frames = 1, double frame_depth_unit_mm = 0);
+
 /// Never throws for an untrustworthy result (ok = false with the reason); InputError only for a
 /// capture that cannot be used.
 Registration register_capture(const CtModel& model, const Capture& capture, const FaceDetector& detector,
